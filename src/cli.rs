@@ -1,0 +1,109 @@
+//! The command line's work: `brb check` and `brb run`. `main.rs` only parses and maps
+//! errors to exit codes.
+
+use crate::metrics::{self, Metrics};
+use crate::model::Model;
+use crate::scene::{self, SceneError};
+use crate::{output, sim};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// What can go wrong in a command, split by exit status.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// Bad input: exit 2.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    #[error("{0}")]
+    Usage(String),
+    /// A run that failed: exit 1.
+    #[error("{0}")]
+    Run(String),
+}
+
+impl CliError {
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            CliError::Scene(_) | CliError::Usage(_) => 2,
+            CliError::Run(_) => 1,
+        }
+    }
+}
+
+/// Loads and compiles a scene with `--set` overrides and an optional duration.
+pub fn load_model(path: &Path, sets: &[String], duration: Option<f64>) -> Result<Model, CliError> {
+    let mut sets = sets.to_vec();
+    if let Some(d) = duration {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(CliError::Usage(format!(
+                "--duration {d}: must be a positive number of seconds"
+            )));
+        }
+        sets.push(format!("sim.duration_s={d}"));
+    }
+    let loaded = scene::load(path, &sets)?;
+    Ok(Model::compile(&loaded)?)
+}
+
+/// Output of one run.
+pub struct RunOutput {
+    pub metrics: Metrics,
+    pub csv: Option<PathBuf>,
+}
+
+/// Runs a model and writes `DIR/NAME.csv` if `out` is given.
+pub fn run(model: &Model, out: Option<&Path>) -> Result<RunOutput, CliError> {
+    let t0 = Instant::now();
+    let result = sim::run(model);
+    let wall = t0.elapsed().as_secs_f64();
+    let (run, failure) = match result {
+        Ok(r) => (r, None),
+        Err((r, e)) => (r, Some(e)),
+    };
+    let samples = &run.samples;
+    let mut csv = None;
+    if let Some(dir) = out {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| CliError::Run(format!("{}: cannot create: {e}", dir.display())))?;
+        // A run that failed keeps what it has, under a name that says it is partial.
+        let name = if failure.is_some() {
+            format!("{}.partial.csv", model.name)
+        } else {
+            format!("{}.csv", model.name)
+        };
+        let path = dir.join(name);
+        output::write_csv(&path, samples)
+            .map_err(|e| CliError::Run(format!("{}: {e}", path.display())))?;
+        csv = Some(path);
+    }
+    if let Some(e) = failure {
+        let kept = csv
+            .map(|p| format!("; samples up to then kept in {}", p.display()))
+            .unwrap_or_default();
+        return Err(CliError::Run(format!("{}: {e}{kept}", model.name)));
+    }
+    let window = 1.0f64.min(model.sim.duration);
+    Ok(RunOutput {
+        metrics: metrics::bench(model, samples, window, wall, run.steps),
+        csv,
+    })
+}
+
+/// A short human summary of the metrics.
+pub fn summary(m: &Metrics) -> String {
+    format!(
+        "{}: {:.3} Hz, stroke {:+.1} / {:+.1} deg, downstroke {:.1} ms, upstroke {:.1} ms, abdomen +/-{:.2} deg, {:.1} turns used, loop drift {:.2} um, {} steps in {:.1} s ({:.2}x real time)",
+        m.scene,
+        m.flap_frequency_hz,
+        m.stroke_up_deg,
+        m.stroke_down_deg,
+        m.downstroke_s * 1e3,
+        m.upstroke_s * 1e3,
+        m.abdomen_amplitude_deg,
+        m.turns_used,
+        m.loop_drift_max_m * 1e6,
+        m.steps,
+        m.wall_s,
+        m.real_time_factor,
+    )
+}

@@ -1,0 +1,91 @@
+//! `brb`: the command line. Parsing here, the work in the library (`brb::cli`).
+
+use brb::cli::{self, CliError};
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "brb",
+    version,
+    about = "Simulator of the rubber-band-driven biomimetic robotic butterfly"
+)]
+struct Args {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Validate a scene file (and its includes) without running it.
+    Check {
+        scene: PathBuf,
+        /// Override a scene value: `--set abdomen.m2_g=2.0`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// Run a scene headless: print a summary, write DIR/NAME.csv.
+    Run {
+        scene: PathBuf,
+        /// Output folder for the CSV.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Simulated time, s (overrides sim.duration_s).
+        #[arg(long)]
+        duration: Option<f64>,
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Print the metrics as one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    match execute(args.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("brb: error: {e}");
+            ExitCode::from(e.exit_code() as u8)
+        }
+    }
+}
+
+fn execute(command: Command) -> Result<(), CliError> {
+    match command {
+        Command::Check { scene, set } => {
+            let model = cli::load_model(&scene, &set, None)?;
+            println!(
+                "{}: ok ({} steps of {} s)",
+                scene.display(),
+                model.steps(),
+                model.sim.dt
+            );
+            Ok(())
+        }
+        Command::Run {
+            scene,
+            out,
+            duration,
+            set,
+            json,
+        } => {
+            let model = cli::load_model(&scene, &set, duration)?;
+            let result = cli::run(&model, Some(&out))?;
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string(&result.metrics).expect("metrics serialize")
+                );
+            } else {
+                println!("{}", cli::summary(&result.metrics));
+                if let Some(p) = result.csv {
+                    println!("wrote {}", p.display());
+                }
+            }
+            Ok(())
+        }
+    }
+}

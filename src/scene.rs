@@ -1,0 +1,780 @@
+//! Scene files: the robot and the experiment as plain data, in the units the file writes.
+//!
+//! A scene is TOML. An experiment file names the robot file it builds on with
+//! `include = "brb.toml"` and overrides only what it changes; `--set key.path=value`
+//! overrides on the command line use the same dotted paths. Loading merges the layers
+//! (included file, then the file itself, then `--set`), deserializes the result into
+//! [`Scene`] (every key required, unknown keys refused) and validates the physics
+//! (positive lengths and masses, a linkage that can be assembled, a monotonic band
+//! curve, ...). Every error names the file, the line and column where the key was
+//! written, the key path and the reason.
+//!
+//! Units: keys whose value is not SI say their unit in their name (`_mm`, `_deg`, `_g`,
+//! `_mnm_per_rad`); [`crate::model::Model::compile`] converts everything to SI once.
+
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, HashSet};
+use std::path::{Path, PathBuf};
+use toml::{Table, Value};
+
+/// Everything that can be wrong with a scene. Each variant says where and why.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    #[error("{file}: cannot read: {source}")]
+    Io {
+        file: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{file}:{line}:{col}: TOML syntax error: {reason}")]
+    Syntax {
+        file: PathBuf,
+        line: usize,
+        col: usize,
+        reason: String,
+    },
+    #[error("{}: key `{key}`: {reason}{}", where_(.file, .pos), hint_(.hint))]
+    Key {
+        file: PathBuf,
+        pos: Option<(usize, usize)>,
+        key: String,
+        reason: String,
+        hint: Option<String>,
+    },
+    #[error("{file}: include cycle: {chain}")]
+    IncludeCycle { file: PathBuf, chain: String },
+}
+
+fn where_(file: &Path, pos: &Option<(usize, usize)>) -> String {
+    match pos {
+        Some((l, c)) => format!("{}:{l}:{c}", file.display()),
+        None => file.display().to_string(),
+    }
+}
+
+fn hint_(hint: &Option<String>) -> String {
+    hint.as_ref().map(|h| format!(" ({h})")).unwrap_or_default()
+}
+
+impl SceneError {
+    /// The dotted key path the error is about, where there is one.
+    pub fn key(&self) -> Option<&str> {
+        match self {
+            SceneError::Key { key, .. } => Some(key),
+            _ => None,
+        }
+    }
+}
+
+/// The abdomen configurations the paper compares.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AbdomenConfig {
+    /// No rings: the abdomen rod and its mass are absent.
+    None,
+    /// Rings on a rigid rod at the undulating rest pose: same centre of mass, no swing.
+    Fixed,
+    /// The rod pivots on the fuselage and is driven by the thorax base through a hinge.
+    Undulating,
+}
+
+/// How the air acts on the wings (until the blade-element stage lands, a lumped model).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AeroModel {
+    /// No air at all: the mechanism alone.
+    None,
+    /// A quadratic drag torque on each flapping hinge, `-c θ'|θ'|`, with `c` from the planform.
+    Quadratic,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Thorax {
+    /// Wing-base linkage, A to B (Table I).
+    pub l1_mm: f64,
+    /// Thoracic-wall linkage, B to C.
+    pub l2_mm: f64,
+    /// Thorax-base linkage, D to C.
+    pub l3_mm: f64,
+    /// Tergum half-length: symmetry plane to A.
+    pub d1_mm: f64,
+    /// Stiffness of the TPU flexures A, B, C (paper: 1.57 mN m/rad, K = E I / H).
+    pub k_mnm_per_rad: f64,
+    /// Fore-aft width of the PLA plates (for their inertia and drawing).
+    pub plate_width_mm: f64,
+    pub plate_thickness_mm: f64,
+    pub wing_base_mass_g: f64,
+    pub wall_mass_g: f64,
+    /// The thoracic base plate, rigid with the slider, both sides together.
+    pub base_mass_g: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Crank {
+    /// Connecting rod, crank pin E to slider D.
+    pub l4_mm: f64,
+    /// Crank radius, O to E.
+    pub l5_mm: f64,
+    /// Distance from the crank centre O to the slider's rest position D.
+    pub d2_mm: f64,
+    pub crank_mass_g: f64,
+    pub rod_mass_g: f64,
+    /// Crank angle at the start, from the slider's line (0 = slider at the top = wings at
+    /// maximum upstroke), positive in the band's sense of rotation.
+    pub start_deg: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Band {
+    /// Turns wound before release.
+    pub turns_wound: f64,
+    /// Torque against turns left: `[[turns_left, torque_nm], ...]`, rising, starting at 0 turns.
+    pub torque_curve: Vec<[f64; 2]>,
+    /// Rubber mass: its share of the crank's inertia.
+    pub mass_g: f64,
+    /// Radius of the twisted bundle.
+    pub bundle_radius_mm: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Wing {
+    /// Span of one wing, along the leading-edge spar from the flapping axis (Table II).
+    pub l6_mm: f64,
+    /// Inner edge of the hindwing.
+    pub l7_mm: f64,
+    /// Root chord.
+    pub cr_mm: f64,
+    /// Angle between the hindwing's inner edge and the flapping axis.
+    pub phi_deg: f64,
+    /// Mass of one wing (spar + membrane).
+    pub m1_g: f64,
+    /// Spanwise position of one wing's centre of mass.
+    pub rc_mm: f64,
+    /// One wing's moment of inertia about the flapping axis.
+    pub i_wing_kg_m2: f64,
+    /// Spar angle above the wing-base plate.
+    pub dihedral_deg: f64,
+    /// Body-x of the leading-edge spar (origin at the slider's rest point).
+    pub spar_x_mm: f64,
+    /// Feathering hinge along the spar: `false` makes the wing rigid with its wing base.
+    pub feathering: bool,
+    /// Torsional stiffness of the feathering hinge (stands in for the hindwing rod tie).
+    pub feather_k_mnm_per_rad: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Abdomen {
+    pub config: AbdomenConfig,
+    /// Pivot behind the slider's rest position (Table III).
+    pub d3_mm: f64,
+    /// Pivot above the slider's rest position.
+    pub d4_mm: f64,
+    /// Abdomen centre of mass behind the pivot.
+    pub d5_mm: f64,
+    /// Abdomen mass (rings and rod).
+    pub m2_g: f64,
+    /// Length over which the rings are spread (their inertia about their centre).
+    pub ring_length_mm: f64,
+    /// Stiffness of the TPU hinge joining the rod to the thorax base.
+    pub hinge_k_mnm_per_rad: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Fuselage {
+    /// Clamped to the world (bench) or free (flight).
+    pub clamped: bool,
+    /// Mass of the rod, posts, hooks and markers.
+    pub mass_g: f64,
+    /// Body-x of the nose (foremost point), origin at the slider's rest point.
+    pub nose_x_mm: f64,
+    /// Length of the square carbon rod.
+    pub rod_length_mm: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Aero {
+    pub model: AeroModel,
+    pub rho_kg_m3: f64,
+    pub nu_m2_s: f64,
+    /// Normal-force coefficient of the flat wing in the quadratic model.
+    pub drag_cd: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sim {
+    /// Physics step.
+    pub dt_s: f64,
+    /// Rapier substeps per step (`num_solver_iterations`).
+    pub substeps: usize,
+    /// PGS iterations per substep.
+    pub pgs_iterations: usize,
+    pub duration_s: f64,
+    pub gravity_m_s2: f64,
+    /// Rate of the CSV rows and recordings (decimated from the step).
+    pub sample_hz: f64,
+    /// Loop-closure drift above which the run is stopped as diverged.
+    pub max_loop_drift_mm: f64,
+    /// Largest crank rotation in one step: near the crank's dead centres the light crank
+    /// whips round, and the step shrinks so that it turns at most this much.
+    pub max_crank_step_deg: f64,
+}
+
+/// A whole scene, every value present, units as written.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    pub thorax: Thorax,
+    pub crank: Crank,
+    pub band: Band,
+    pub wing: Wing,
+    pub abdomen: Abdomen,
+    pub fuselage: Fuselage,
+    pub aero: Aero,
+    pub sim: Sim,
+}
+
+/// A loaded scene with where each value came from, for error messages.
+#[derive(Debug, Clone)]
+pub struct LoadedScene {
+    pub scene: Scene,
+    pub file: PathBuf,
+    origins: BTreeMap<String, Origin>,
+}
+
+#[derive(Debug, Clone)]
+struct Origin {
+    file: PathBuf,
+    pos: Option<(usize, usize)>,
+}
+
+impl LoadedScene {
+    /// An error about `key`, located where the value was written.
+    pub fn error(&self, key: &str, reason: impl Into<String>) -> SceneError {
+        let origin = self.origins.get(key);
+        SceneError::Key {
+            file: origin
+                .map(|o| o.file.clone())
+                .unwrap_or_else(|| self.file.clone()),
+            pos: origin.and_then(|o| o.pos),
+            key: key.to_string(),
+            reason: reason.into(),
+            hint: None,
+        }
+    }
+}
+
+/// Loads `path` with its includes, applies `sets` (`key.path=value`) and validates.
+pub fn load(path: &Path, sets: &[String]) -> Result<LoadedScene, SceneError> {
+    let mut origins = BTreeMap::new();
+    let mut table = load_layers(path, &mut Vec::new(), &mut origins)?;
+    let set_file = PathBuf::from("--set");
+    for set in sets {
+        apply_set(&mut table, set, &set_file, &mut origins)?;
+    }
+    let scene = deserialize(table, path, &origins)?;
+    let loaded = LoadedScene {
+        scene,
+        file: path.to_path_buf(),
+        origins,
+    };
+    validate(&loaded)?;
+    Ok(loaded)
+}
+
+/// Parses scene text (no includes), for tests and tools that build scenes in memory.
+pub fn from_str(text: &str, name: &Path) -> Result<LoadedScene, SceneError> {
+    let mut origins = BTreeMap::new();
+    let table = parse_layer(text, name, &mut origins)?;
+    if table.contains_key("include") {
+        return Err(key_error(
+            name,
+            &origins,
+            "include",
+            "includes need a file on disk",
+        ));
+    }
+    let scene = deserialize(table, name, &origins)?;
+    let loaded = LoadedScene {
+        scene,
+        file: name.to_path_buf(),
+        origins,
+    };
+    validate(&loaded)?;
+    Ok(loaded)
+}
+
+fn load_layers(
+    path: &Path,
+    chain: &mut Vec<PathBuf>,
+    origins: &mut BTreeMap<String, Origin>,
+) -> Result<Table, SceneError> {
+    let canonical = path.canonicalize().map_err(|source| SceneError::Io {
+        file: path.to_path_buf(),
+        source,
+    })?;
+    if chain.contains(&canonical) {
+        let mut names: Vec<String> = chain.iter().map(|p| p.display().to_string()).collect();
+        names.push(canonical.display().to_string());
+        return Err(SceneError::IncludeCycle {
+            file: path.to_path_buf(),
+            chain: names.join(" -> "),
+        });
+    }
+    let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+        file: path.to_path_buf(),
+        source,
+    })?;
+    let mut own_origins = BTreeMap::new();
+    let mut own = parse_layer(&text, path, &mut own_origins)?;
+    let base = match own.remove("include") {
+        None => Table::new(),
+        Some(Value::String(inc)) => {
+            let inc_path = path.parent().unwrap_or(Path::new(".")).join(&inc);
+            if !inc_path.exists() {
+                return Err(key_error(
+                    path,
+                    &own_origins,
+                    "include",
+                    format!("included file `{}` does not exist", inc_path.display()),
+                ));
+            }
+            chain.push(canonical);
+            let base = load_layers(&inc_path, chain, origins)?;
+            chain.pop();
+            base
+        }
+        Some(other) => {
+            return Err(key_error(
+                path,
+                &own_origins,
+                "include",
+                format!("expected a file name (string), found {}", other.type_str()),
+            ))
+        }
+    };
+    own_origins.remove("include");
+    origins.extend(own_origins);
+    let mut merged = base;
+    merge(&mut merged, own);
+    Ok(merged)
+}
+
+fn parse_layer(
+    text: &str,
+    file: &Path,
+    origins: &mut BTreeMap<String, Origin>,
+) -> Result<Table, SceneError> {
+    let spanned = toml::de::DeTable::parse(text).map_err(|e| {
+        let (line, col) = e.span().map(|s| line_col(text, s.start)).unwrap_or((1, 1));
+        SceneError::Syntax {
+            file: file.to_path_buf(),
+            line,
+            col,
+            reason: e.message().trim().to_string(),
+        }
+    })?;
+    collect_origins(spanned.get_ref(), "", text, file, origins);
+    text.parse::<Table>().map_err(|e| SceneError::Syntax {
+        file: file.to_path_buf(),
+        line: 1,
+        col: 1,
+        reason: e.message().trim().to_string(),
+    })
+}
+
+fn collect_origins(
+    table: &toml::de::DeTable<'_>,
+    prefix: &str,
+    text: &str,
+    file: &Path,
+    origins: &mut BTreeMap<String, Origin>,
+) {
+    for (k, v) in table.iter() {
+        let path = if prefix.is_empty() {
+            k.get_ref().to_string()
+        } else {
+            format!("{prefix}.{}", k.get_ref())
+        };
+        origins.insert(
+            path.clone(),
+            Origin {
+                file: file.to_path_buf(),
+                pos: Some(line_col(text, k.span().start)),
+            },
+        );
+        if let toml::de::DeValue::Table(t) = v.get_ref() {
+            collect_origins(t, &path, text, file, origins);
+        }
+    }
+}
+
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before.len() - before.rfind('\n').map(|i| i + 1).unwrap_or(0) + 1;
+    (line, col)
+}
+
+/// Deep merge: tables merge key by key, anything else in `over` replaces `base`.
+fn merge(base: &mut Table, over: Table) {
+    for (k, v) in over {
+        match (base.get_mut(&k), v) {
+            (Some(Value::Table(b)), Value::Table(o)) => merge(b, o),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
+fn apply_set(
+    table: &mut Table,
+    set: &str,
+    file: &Path,
+    origins: &mut BTreeMap<String, Origin>,
+) -> Result<(), SceneError> {
+    let Some((key, raw)) = set.split_once('=') else {
+        return Err(SceneError::Key {
+            file: file.to_path_buf(),
+            pos: None,
+            key: set.to_string(),
+            reason: "expected KEY=VALUE".into(),
+            hint: None,
+        });
+    };
+    let key = key.trim();
+    // A bare word that is not TOML (`config=fixed`) is taken as a string.
+    let value = toml::from_str::<Table>(&format!("v = {raw}"))
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| Value::String(raw.trim().to_string()));
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut cursor = &mut *table;
+    for (i, part) in parts.iter().enumerate() {
+        let here = parts[..=i].join(".");
+        if i + 1 == parts.len() {
+            if !cursor.contains_key(*part) {
+                let known: Vec<String> = cursor.keys().cloned().collect();
+                return Err(SceneError::Key {
+                    file: file.to_path_buf(),
+                    pos: None,
+                    key: here,
+                    reason: "no such key in the scene".into(),
+                    hint: did_you_mean(part, known.iter().map(String::as_str)),
+                });
+            }
+            cursor.insert(part.to_string(), value);
+            origins.insert(
+                here,
+                Origin {
+                    file: file.to_path_buf(),
+                    pos: None,
+                },
+            );
+            return Ok(());
+        }
+        let known: Vec<String> = cursor.keys().cloned().collect();
+        match cursor.get_mut(*part) {
+            Some(Value::Table(t)) => cursor = t,
+            _ => {
+                return Err(SceneError::Key {
+                    file: file.to_path_buf(),
+                    pos: None,
+                    key: here,
+                    reason: "no such table in the scene".into(),
+                    hint: did_you_mean(part, known.iter().map(String::as_str)),
+                })
+            }
+        }
+    }
+    Ok(())
+}
+
+fn deserialize(
+    table: Table,
+    file: &Path,
+    origins: &BTreeMap<String, Origin>,
+) -> Result<Scene, SceneError> {
+    serde_path_to_error::deserialize(Value::Table(table)).map_err(|e| {
+        let mut path = e.path().to_string();
+        let message = e.inner().message().trim().to_string();
+        let mut hint = None;
+        if let Some(field) = between(&message, "unknown field `", "`") {
+            if !path.ends_with(field) {
+                path = if path == "." || path.is_empty() {
+                    field.to_string()
+                } else {
+                    format!("{path}.{field}")
+                };
+            }
+            let expected: Vec<&str> = message.split('`').skip(3).step_by(2).collect::<Vec<_>>();
+            hint = did_you_mean(field, expected.into_iter());
+        }
+        if let Some(field) = between(&message, "missing field `", "`") {
+            path = if path == "." || path.is_empty() {
+                field.to_string()
+            } else {
+                format!("{path}.{field}")
+            };
+        }
+        key_error_with_hint(file, origins, &path, message, hint)
+    })
+}
+
+fn between<'a>(s: &'a str, start: &str, end: &str) -> Option<&'a str> {
+    let i = s.find(start)? + start.len();
+    let j = s[i..].find(end)? + i;
+    Some(&s[i..j])
+}
+
+fn did_you_mean<'a>(word: &str, candidates: impl Iterator<Item = &'a str>) -> Option<String> {
+    candidates
+        .map(|c| (strsim::jaro_winkler(word, c), c))
+        .filter(|(score, _)| *score > 0.75)
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, c)| format!("did you mean `{c}`?"))
+}
+
+fn key_error(
+    file: &Path,
+    origins: &BTreeMap<String, Origin>,
+    key: &str,
+    reason: impl Into<String>,
+) -> SceneError {
+    key_error_with_hint(file, origins, key, reason.into(), None)
+}
+
+fn key_error_with_hint(
+    file: &Path,
+    origins: &BTreeMap<String, Origin>,
+    key: &str,
+    reason: String,
+    hint: Option<String>,
+) -> SceneError {
+    // The key's own origin, or the nearest table that has one.
+    let mut probe = key.to_string();
+    let origin = loop {
+        if let Some(o) = origins.get(&probe) {
+            break Some(o);
+        }
+        match probe.rfind('.') {
+            Some(i) => probe.truncate(i),
+            None => break None,
+        }
+    };
+    SceneError::Key {
+        file: origin
+            .map(|o| o.file.clone())
+            .unwrap_or_else(|| file.to_path_buf()),
+        pos: origin.and_then(|o| o.pos),
+        key: key.to_string(),
+        reason,
+        hint,
+    }
+}
+
+/// Physical validation: everything a well-formed file can still get wrong.
+fn validate(s: &LoadedScene) -> Result<(), SceneError> {
+    let sc = &s.scene;
+    let positive: [(&str, f64); 32] = [
+        ("thorax.l1_mm", sc.thorax.l1_mm),
+        ("thorax.l2_mm", sc.thorax.l2_mm),
+        ("thorax.l3_mm", sc.thorax.l3_mm),
+        ("thorax.d1_mm", sc.thorax.d1_mm),
+        ("thorax.plate_width_mm", sc.thorax.plate_width_mm),
+        ("thorax.plate_thickness_mm", sc.thorax.plate_thickness_mm),
+        ("thorax.wing_base_mass_g", sc.thorax.wing_base_mass_g),
+        ("thorax.wall_mass_g", sc.thorax.wall_mass_g),
+        ("thorax.base_mass_g", sc.thorax.base_mass_g),
+        ("crank.l4_mm", sc.crank.l4_mm),
+        ("crank.l5_mm", sc.crank.l5_mm),
+        ("crank.d2_mm", sc.crank.d2_mm),
+        ("crank.crank_mass_g", sc.crank.crank_mass_g),
+        ("crank.rod_mass_g", sc.crank.rod_mass_g),
+        ("band.mass_g", sc.band.mass_g),
+        ("band.bundle_radius_mm", sc.band.bundle_radius_mm),
+        ("wing.l6_mm", sc.wing.l6_mm),
+        ("wing.l7_mm", sc.wing.l7_mm),
+        ("wing.cr_mm", sc.wing.cr_mm),
+        ("wing.m1_g", sc.wing.m1_g),
+        ("wing.rc_mm", sc.wing.rc_mm),
+        ("wing.i_wing_kg_m2", sc.wing.i_wing_kg_m2),
+        ("abdomen.d3_mm", sc.abdomen.d3_mm),
+        ("abdomen.d5_mm", sc.abdomen.d5_mm),
+        ("abdomen.m2_g", sc.abdomen.m2_g),
+        ("abdomen.ring_length_mm", sc.abdomen.ring_length_mm),
+        ("fuselage.mass_g", sc.fuselage.mass_g),
+        ("fuselage.rod_length_mm", sc.fuselage.rod_length_mm),
+        ("aero.rho_kg_m3", sc.aero.rho_kg_m3),
+        ("aero.nu_m2_s", sc.aero.nu_m2_s),
+        ("sim.dt_s", sc.sim.dt_s),
+        ("sim.max_crank_step_deg", sc.sim.max_crank_step_deg),
+    ];
+    for (key, v) in positive {
+        finite(s, key, v)?;
+        if v <= 0.0 {
+            return Err(s.error(key, format!("must be positive, got {v}")));
+        }
+    }
+    let non_negative: [(&str, f64); 10] = [
+        ("thorax.k_mnm_per_rad", sc.thorax.k_mnm_per_rad),
+        ("wing.feather_k_mnm_per_rad", sc.wing.feather_k_mnm_per_rad),
+        (
+            "abdomen.hinge_k_mnm_per_rad",
+            sc.abdomen.hinge_k_mnm_per_rad,
+        ),
+        ("band.turns_wound", sc.band.turns_wound),
+        ("aero.drag_cd", sc.aero.drag_cd),
+        ("sim.duration_s", sc.sim.duration_s),
+        ("sim.gravity_m_s2", sc.sim.gravity_m_s2),
+        ("sim.sample_hz", sc.sim.sample_hz),
+        ("sim.max_loop_drift_mm", sc.sim.max_loop_drift_mm),
+        ("abdomen.d4_mm", sc.abdomen.d4_mm.abs()),
+    ];
+    for (key, v) in non_negative {
+        finite(s, key, v)?;
+        if v < 0.0 {
+            return Err(s.error(key, format!("must not be negative, got {v}")));
+        }
+    }
+    for (key, v) in [
+        ("crank.start_deg", sc.crank.start_deg),
+        ("wing.spar_x_mm", sc.wing.spar_x_mm),
+        ("fuselage.nose_x_mm", sc.fuselage.nose_x_mm),
+    ] {
+        finite(s, key, v)?;
+    }
+    for (key, v, lo, hi) in [
+        ("wing.phi_deg", sc.wing.phi_deg, 0.0, 90.0),
+        ("wing.dihedral_deg", sc.wing.dihedral_deg, -45.0, 45.0),
+    ] {
+        finite(s, key, v)?;
+        if !(lo..=hi).contains(&v) {
+            return Err(s.error(key, format!("must lie in [{lo}, {hi}] deg, got {v}")));
+        }
+    }
+    let dt = sc.sim.dt_s;
+    if !(1e-7..=1e-3).contains(&dt) {
+        return Err(s.error(
+            "sim.dt_s",
+            format!("{dt} s is not a usable step for this mechanism: use 1e-7 to 1e-3 s (the TPU hinges and the 8 Hz stroke need at least ~1e3 steps per cycle)"),
+        ));
+    }
+    if sc.sim.substeps == 0 || sc.sim.substeps > 64 {
+        return Err(s.error("sim.substeps", "must be 1 to 64"));
+    }
+    if sc.sim.pgs_iterations == 0 || sc.sim.pgs_iterations > 64 {
+        return Err(s.error("sim.pgs_iterations", "must be 1 to 64"));
+    }
+    if sc.sim.duration_s < dt {
+        return Err(s.error("sim.duration_s", "shorter than one step"));
+    }
+
+    // Eq. (1): the wall must reach from C to B with the wing base horizontal.
+    let t = &sc.thorax;
+    let horiz = t.l1_mm + t.d1_mm - t.l3_mm;
+    if horiz.abs() >= t.l2_mm {
+        return Err(s.error(
+            "thorax.l2_mm",
+            format!(
+                "the thorax cannot be assembled: |l1 + d1 - l3| = {:.3} mm must be less than l2 = {} mm (Eq. 1, Theta = arccos((l1 + d1 - l3)/l2))",
+                horiz.abs(),
+                t.l2_mm
+            ),
+        ));
+    }
+    // The crank-slider: the rod must reach the slider at every crank angle.
+    let c = &sc.crank;
+    if c.l4_mm <= c.l5_mm {
+        return Err(s.error(
+            "crank.l4_mm",
+            format!("the rod (l4 = {} mm) must be longer than the crank (l5 = {} mm), or the slider cannot be driven through a full turn", c.l4_mm, c.l5_mm),
+        ));
+    }
+    let travel_lo = c.l4_mm - c.l5_mm - c.d2_mm;
+    let travel_hi = c.l4_mm + c.l5_mm - c.d2_mm;
+    // The slider's travel must stay inside what the thorax linkage can follow.
+    for x in [travel_lo, travel_hi] {
+        if crate::thorax::theta_a_of_x(
+            x * 1e-3,
+            t.l1_mm * 1e-3,
+            t.l2_mm * 1e-3,
+            t.l3_mm * 1e-3,
+            t.d1_mm * 1e-3,
+        )
+        .is_none()
+        {
+            return Err(s.error(
+                "crank.d2_mm",
+                format!("the slider travels to {x:.3} mm, where the thorax linkage cannot close (B cannot reach the wall); shorten the crank or move O"),
+            ));
+        }
+    }
+    band_curve(s)?;
+    Ok(())
+}
+
+fn finite(s: &LoadedScene, key: &str, v: f64) -> Result<(), SceneError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(s.error(key, format!("must be a finite number, got {v}")))
+    }
+}
+
+fn band_curve(s: &LoadedScene) -> Result<(), SceneError> {
+    let key = "band.torque_curve";
+    let curve = &s.scene.band.torque_curve;
+    if curve.len() < 2 {
+        return Err(s.error(key, "needs at least two [turns_left, torque_nm] points"));
+    }
+    if curve[0][0] != 0.0 || curve[0][1] != 0.0 {
+        return Err(s.error(key, "must start at [0, 0]: an unwound band gives no torque"));
+    }
+    let mut seen = HashSet::new();
+    for (i, w) in curve.windows(2).enumerate() {
+        let ([n0, t0], [n1, t1]) = (w[0], w[1]);
+        for v in [n0, t0, n1, t1] {
+            if !v.is_finite() {
+                return Err(s.error(key, format!("point {} is not finite", i + 1)));
+            }
+        }
+        if n1 <= n0 || !seen.insert(n1.to_bits()) {
+            return Err(s.error(
+                key,
+                format!("turns must increase: point {} ({n1}) after {n0}", i + 1),
+            ));
+        }
+        if t1 < t0 {
+            return Err(s.error(
+                key,
+                format!("torque must not fall as turns are added: {t1} N m at {n1} turns after {t0} N m at {n0}"),
+            ));
+        }
+        if t1 < 0.0 {
+            return Err(s.error(key, "torque must not be negative"));
+        }
+    }
+    let last = curve[curve.len() - 1][0];
+    if s.scene.band.turns_wound > last {
+        return Err(s.error(
+            "band.turns_wound",
+            format!(
+                "{} turns wound but the torque curve stops at {last}",
+                s.scene.band.turns_wound
+            ),
+        ));
+    }
+    Ok(())
+}

@@ -1,0 +1,234 @@
+//! The simulation loop, one named stage after another:
+//! band torque -> aerodynamics -> hinge springs -> rapier step -> probes -> watch.
+
+use crate::model::Model;
+use crate::probe::{self, Sample};
+use crate::rapier::prelude::*;
+use crate::world::World;
+use crate::{aero, band};
+
+/// Why a run stopped early.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    #[error("the mechanism cannot be assembled at crank angle {0:.2} deg: the rod or the thorax linkage cannot close")]
+    Assembly(f64),
+    #[error("diverged at t = {t:.6} s: {what} ({hint})")]
+    Diverged { t: f64, what: String, hint: String },
+}
+
+/// A running simulation: the immutable model, the world, and the integrals the stages keep.
+pub struct Simulation<'m> {
+    pub model: &'m Model,
+    pub world: World,
+    pub t: f64,
+    pub steps: usize,
+    crank_turned: f64,
+    crank_wrapped: f64,
+    band_work: f64,
+    drag_work: f64,
+    band_torque: f64,
+    drag_torque: [f64; 2],
+    theta_a: [f64; 2],
+}
+
+impl<'m> Simulation<'m> {
+    pub fn new(model: &'m Model) -> Result<Self, SimError> {
+        let world = World::build(model, Pose::IDENTITY)
+            .ok_or(SimError::Assembly(model.crank.start_angle.to_degrees()))?;
+        let crank_wrapped = probe::crank_angle_wrapped(&world);
+        let mut sim = Simulation {
+            model,
+            world,
+            t: 0.0,
+            steps: 0,
+            crank_turned: 0.0,
+            crank_wrapped,
+            band_work: 0.0,
+            drag_work: 0.0,
+            band_torque: 0.0,
+            drag_torque: [0.0; 2],
+            theta_a: [0.0; 2],
+        };
+        let s = sim.sample();
+        sim.theta_a = s.theta_a;
+        Ok(sim)
+    }
+
+    /// Advances one step of `model.sim.dt`.
+    pub fn step(&mut self) -> Result<(), SimError> {
+        let m = self.model;
+        let w = &mut self.world;
+        for h in &w.bodies {
+            w.physics.bodies[*h].reset_forces(false);
+            w.physics.bodies[*h].reset_torques(false);
+        }
+        // Band: the torque for the turns left, on the crank and back on the tail hook.
+        let turns_left = band::turns_left(&m.band, self.crank_turned);
+        self.band_torque = band::torque(&m.band, turns_left);
+        let axis = *w.physics.bodies[w.fuselage].rotation() * Vector::X;
+        w.physics.bodies[w.crank].add_torque(axis * self.band_torque, true);
+        w.physics.bodies[w.fuselage].add_torque(-axis * self.band_torque, true);
+        // Aerodynamics.
+        self.drag_torque = aero::apply(m, w);
+        // Loop-closing hinges: their springs as explicit torque pairs.
+        for h in &w.hinges {
+            h.apply_explicit(&mut w.physics.bodies);
+        }
+        // Rapier, with the step shortened while the crank whips through a dead centre.
+        let crank_rate = (w.physics.bodies[w.crank].angvel()
+            - w.physics.bodies[w.fuselage].angvel())
+        .dot(axis)
+        .abs();
+        let dt = (m.sim.max_crank_step / crank_rate.max(1e-12)).clamp(m.sim.dt * 1e-3, m.sim.dt);
+        w.physics.integration_parameters.dt = dt;
+        w.physics.step();
+        self.t += dt;
+        self.steps += 1;
+        // Probes that integrate over the step: crank angle, band and drag work.
+        let wrapped = probe::crank_angle_wrapped(w);
+        let mut dphi = wrapped - self.crank_wrapped;
+        if dphi > std::f64::consts::PI {
+            dphi -= std::f64::consts::TAU;
+        } else if dphi < -std::f64::consts::PI {
+            dphi += std::f64::consts::TAU;
+        }
+        self.crank_wrapped = wrapped;
+        self.crank_turned += dphi;
+        self.band_work += self.band_torque * dphi;
+        let bodies = &w.physics.bodies;
+        for (i, side) in w.sides.iter().enumerate() {
+            let a = w
+                .hinges
+                .iter()
+                .find(|h| h.name == "A" && h.child == side.wing_base)
+                .map(|h| h.deflection(bodies))
+                .unwrap_or(0.0);
+            self.drag_work += self.drag_torque[i] * (a - self.theta_a[i]);
+            self.theta_a[i] = a;
+        }
+        self.watch()
+    }
+
+    /// Divergence watch: cheap checks on every step.
+    fn watch(&self) -> Result<(), SimError> {
+        let bodies = &self.world.physics.bodies;
+        for h in &self.world.bodies {
+            let rb = &bodies[*h];
+            if !rb.position().is_finite() || !rb.linvel().is_finite() || !rb.angvel().is_finite() {
+                return Err(SimError::Diverged {
+                    t: self.t,
+                    what: format!("a body's state became non-finite ({})", self.body_name(*h)),
+                    hint:
+                        "the time step is likely too large for the hinge stiffness; halve sim.dt_s"
+                            .into(),
+                });
+            }
+        }
+        // Drift is checked every 16 steps: it grows smoothly when it grows at all.
+        if self.steps % 16 == 0 {
+            for c in &self.world.closures {
+                let d = c.drift(bodies);
+                if d > self.model.sim.max_loop_drift {
+                    return Err(SimError::Diverged {
+                        t: self.t,
+                        what: format!(
+                            "loop closure `{}` drifted {:.3} mm, above sim.max_loop_drift_mm = {:.3}",
+                            c.name,
+                            d * 1e3,
+                            self.model.sim.max_loop_drift * 1e3
+                        ),
+                        hint: "too large a step or too few substeps for the linkage; lower sim.dt_s or raise sim.substeps".into(),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn body_name(&self, h: RigidBodyHandle) -> String {
+        let w = &self.world;
+        if h == w.fuselage {
+            return "fuselage".into();
+        }
+        if h == w.slider {
+            return "slider".into();
+        }
+        if h == w.crank {
+            return "crank".into();
+        }
+        if h == w.rod {
+            return "rod".into();
+        }
+        if Some(h) == w.abdomen {
+            return "abdomen".into();
+        }
+        for s in &w.sides {
+            let side = if s.sign > 0.0 { "left" } else { "right" };
+            for (name, hh) in [
+                ("wing_base", s.wing_base),
+                ("wall", s.wall),
+                ("wing", s.wing),
+            ] {
+                if hh == h {
+                    return format!("{side} {name}");
+                }
+            }
+        }
+        "body".into()
+    }
+
+    /// The current sample.
+    pub fn sample(&self) -> Sample {
+        let mut s = Sample {
+            t: self.t,
+            crank: self.crank_turned,
+            turns_left: band::turns_left(&self.model.band, self.crank_turned),
+            band_torque: self.band_torque,
+            band_work: self.band_work,
+            drag_work: self.drag_work,
+            drag_torque: self.drag_torque,
+            ..Default::default()
+        };
+        probe::read(self.model, &self.world, &mut s);
+        s
+    }
+}
+
+/// The samples of a run and the number of steps it took.
+#[derive(Debug, Clone, Default)]
+pub struct Run {
+    pub samples: Vec<Sample>,
+    pub steps: usize,
+}
+
+/// Runs a model for its whole duration, sampling at `model.sim.sample_every` largest steps.
+/// On divergence returns the samples so far with the error.
+pub fn run(model: &Model) -> Result<Run, (Run, SimError)> {
+    let mut sim = Simulation::new(model).map_err(|e| (Run::default(), e))?;
+    let end = model.sim.duration;
+    let every = model.sim.sample_every as f64 * model.sim.dt;
+    let mut samples = Vec::with_capacity((end / every) as usize + 2);
+    samples.push(sim.sample());
+    let mut next = every;
+    // Stop within half the largest step of the end.
+    while sim.t < end - 0.5 * model.sim.dt {
+        if let Err(e) = sim.step() {
+            samples.push(sim.sample());
+            return Err((
+                Run {
+                    samples,
+                    steps: sim.steps,
+                },
+                e,
+            ));
+        }
+        if sim.t >= next - 1e-12 {
+            samples.push(sim.sample());
+            next += every;
+        }
+    }
+    Ok(Run {
+        samples,
+        steps: sim.steps,
+    })
+}

@@ -1,0 +1,160 @@
+//! The thorax: the pseudo-rigid half-thorax of Fig. 3(a), mirrored left and right.
+//!
+//! Per side, a four-bar linkage in the body's y-z plane: the wing-base plate `l1` hinged to
+//! the tergum at A, the thoracic wall `l2` hinged to it at B, and the wall hinged at C to the
+//! thorax base `l3`, which is rigid with the slider D moving vertically on the symmetry plane.
+//! All three hinges are TPU flexures of stiffness K.
+
+/// Eq. (1): the wall's angle to the horizontal at rest, Theta = arccos((l1 + d1 - l3) / l2).
+pub fn theta_rest(l1: f64, l2: f64, l3: f64, d1: f64) -> f64 {
+    ((l1 + d1 - l3) / l2).acos()
+}
+
+/// Height of the tergum hinge A above the slider's rest point: the wall's rise l2 sin(Theta).
+pub fn tergum_height(l1: f64, l2: f64, l3: f64, d1: f64) -> f64 {
+    l2 * theta_rest(l1, l2, l3, d1).sin()
+}
+
+/// Eq. (6) with delta = arcsin((l1 cos(theta_a) - l3 + d1) / l2): slider rise x for a wing-base
+/// angle theta_a. `None` where the wall cannot reach.
+pub fn x_of_theta_a(theta_a: f64, l1: f64, l2: f64, l3: f64, d1: f64) -> Option<f64> {
+    let s = (l1 * theta_a.cos() - l3 + d1) / l2;
+    if s.abs() > 1.0 {
+        return None;
+    }
+    let delta = s.asin();
+    Some(tergum_height(l1, l2, l3, d1) - l2 * delta.cos() + l1 * theta_a.sin())
+}
+
+/// The inverse of Eq. (6): the wing-base angle theta_a for a slider rise x, on the branch
+/// through theta_a = 0 at x = 0. `None` where the linkage cannot close.
+pub fn theta_a_of_x(x: f64, l1: f64, l2: f64, l3: f64, d1: f64) -> Option<f64> {
+    // |B - C| = l2 with B = A + l1 (cos, sin), C = (l3, x): u cos + v sin = w.
+    let u = d1 - l3;
+    let v = tergum_height(l1, l2, l3, d1) - x;
+    let w = (l2 * l2 - u * u - v * v - l1 * l1) / (2.0 * l1);
+    let r = u.hypot(v);
+    if w.abs() > r {
+        return None;
+    }
+    let theta = v.atan2(u) - (w / r).acos();
+    Some((theta + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI)
+}
+
+/// Eq. (8)-(9): the signed deflections (theta_b, theta_c) of the hinges B and C for a
+/// wing-base angle theta_a (the paper writes their magnitudes).
+pub fn hinge_deflections(theta_a: f64, l1: f64, l2: f64, l3: f64, d1: f64) -> Option<(f64, f64)> {
+    let s = (l1 * theta_a.cos() - l3 + d1) / l2;
+    if s.abs() > 1.0 {
+        return None;
+    }
+    let delta = s.asin();
+    let big_theta = theta_rest(l1, l2, l3, d1);
+    let wall = std::f64::consts::FRAC_PI_2 - delta - big_theta;
+    Some((wall - theta_a, wall))
+}
+
+use crate::model::{box_inertia, Model};
+use crate::rapier::prelude::*;
+use crate::world::{Builder, Configuration};
+
+/// Inserts the thoracic base plate, rigid with the slider D, on its prismatic guide.
+pub fn build_slider(
+    m: &Model,
+    cfg: &Configuration,
+    base: Pose,
+    fuselage: RigidBodyHandle,
+    b: &mut Builder,
+) -> RigidBodyHandle {
+    let t = &m.thorax;
+    let size = Vector::new(t.plate_width, 2.0 * t.l3, t.plate_thickness);
+    let mp = MassProperties::with_inertia_matrix(
+        Vector::ZERO,
+        t.base_mass,
+        box_inertia(t.base_mass, size, &Matrix::IDENTITY),
+    );
+    let d = Vector::new(0.0, 0.0, cfg.x);
+    let slider = b.body(base * Pose::from_translation(d), mp);
+    b.slide(
+        fuselage,
+        slider,
+        base.transform_point(d),
+        base.rotation * Vector::Z,
+    );
+    slider
+}
+
+/// Inserts one side's wing-base plate (hinge A on the tergum) and wall (hinge B on the
+/// wing base), and closes the wall on the thorax base at C. `sign` is +1 left, -1 right.
+pub fn build_side(
+    m: &Model,
+    cfg: &Configuration,
+    base: Pose,
+    sign: f64,
+    fuselage: RigidBodyHandle,
+    slider: RigidBodyHandle,
+    b: &mut Builder,
+) -> (RigidBodyHandle, RigidBodyHandle) {
+    let t = &m.thorax;
+    // Mirrored hinge axes make positive angles mean "wing up" on both sides.
+    let axis = sign * Vector::X;
+    let world_axis = base.rotation * axis;
+    let a = Vector::new(0.0, sign * t.d1, t.h);
+    let c = Vector::new(0.0, sign * t.l3, cfg.x);
+    let b_hinge =
+        a + Rotation::from_axis_angle(axis, cfg.theta_a) * Vector::new(0.0, sign * t.l1, 0.0);
+
+    let plate = Vector::new(t.plate_width, t.l1, t.plate_thickness);
+    let wb_mp = MassProperties::with_inertia_matrix(
+        Vector::new(0.0, sign * t.l1 / 2.0, 0.0),
+        t.wing_base_mass,
+        box_inertia(t.wing_base_mass, plate, &Matrix::IDENTITY),
+    );
+    let wing_base = b.body(
+        base * Pose::from_parts(a, Rotation::from_axis_angle(axis, cfg.theta_a)),
+        wb_mp,
+    );
+    b.hinge(
+        "A",
+        fuselage,
+        wing_base,
+        base.transform_point(a),
+        world_axis,
+        t.k,
+        cfg.theta_a,
+    );
+
+    // The wall at rest runs from C up and out to B at Theta above the horizontal.
+    let rest_dir = Vector::new(0.0, sign * t.big_theta.cos(), t.big_theta.sin());
+    let wall_plate = Vector::new(t.plate_width, t.l2, t.plate_thickness);
+    let wall_rot = Matrix::from_quat(Rotation::from_axis_angle(axis, t.big_theta));
+    let wall_mp = MassProperties::with_inertia_matrix(
+        rest_dir * (t.l2 / 2.0),
+        t.wall_mass,
+        box_inertia(t.wall_mass, wall_plate, &wall_rot),
+    );
+    let wall = b.body(
+        base * Pose::from_parts(c, Rotation::from_axis_angle(axis, cfg.wall)),
+        wall_mp,
+    );
+    b.hinge(
+        "B",
+        wing_base,
+        wall,
+        base.transform_point(b_hinge),
+        world_axis,
+        t.k,
+        cfg.wall - cfg.theta_a,
+    );
+
+    b.close(
+        "C",
+        wall,
+        slider,
+        base.transform_point(c),
+        base.rotation,
+        [false, true, true],
+    );
+    b.closure_spring("C", slider, wall, world_axis, t.k);
+    (wing_base, wall)
+}

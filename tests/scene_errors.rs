@@ -1,0 +1,139 @@
+//! Bad scenes are refused with the file, the key and the reason.
+
+use std::path::{Path, PathBuf};
+
+fn write_scene(name: &str, body: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("brb-scene-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let robot = std::fs::read_to_string("scenes/brb.toml").unwrap();
+    std::fs::write(dir.join("brb.toml"), robot).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, format!("include = \"brb.toml\"\n{body}")).unwrap();
+    path
+}
+
+fn error_of(name: &str, body: &str, sets: &[&str]) -> String {
+    let path = write_scene(name, body);
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let err = brb::scene::load(&path, &sets).expect_err("the scene must be refused");
+    err.to_string()
+}
+
+#[test]
+fn the_shipped_scenes_load() {
+    for entry in std::fs::read_dir("scenes").unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let loaded = brb::scene::load(&path, &[]).unwrap_or_else(|e| panic!("{e}"));
+            brb::model::Model::compile(&loaded).unwrap_or_else(|e| panic!("{e}"));
+        }
+    }
+}
+
+#[test]
+fn errors_name_file_key_and_reason() {
+    let cases: &[(&str, &str, &[&str], &[&str])] = &[
+        (
+            "unknown.toml",
+            "[abdomen]\nm2 = 2.0\n",
+            &[],
+            &["unknown.toml:3:1", "abdomen.m2", "did you mean `m2_g`"],
+        ),
+        (
+            "wrong_type.toml",
+            "[abdomen]\nm2_g = \"heavy\"\n",
+            &[],
+            &["wrong_type.toml", "abdomen.m2_g", "invalid type"],
+        ),
+        (
+            "negative_mass.toml",
+            "[abdomen]\nm2_g = -1.0\n",
+            &[],
+            &["negative_mass.toml:3:1", "abdomen.m2_g", "positive"],
+        ),
+        (
+            "nan.toml",
+            "[wing]\nl6_mm = nan\n",
+            &[],
+            &["nan.toml:3:1", "wing.l6_mm", "finite"],
+        ),
+        (
+            "linkage.toml",
+            "[thorax]\nl2_mm = 5.0\n",
+            &[],
+            &["linkage.toml:3:1", "thorax.l2_mm", "cannot be assembled"],
+        ),
+        (
+            "rod.toml",
+            "[crank]\nl4_mm = 8.0\n",
+            &[],
+            &["rod.toml:3:1", "crank.l4_mm", "longer than the crank"],
+        ),
+        (
+            "dt.toml",
+            "[sim]\ndt_s = 0.5\n",
+            &[],
+            &["dt.toml:3:1", "sim.dt_s", "not a usable step"],
+        ),
+        (
+            "band.toml",
+            "[band]\ntorque_curve = [[0.0, 0.0], [40.0, 0.02], [80.0, 0.01]]\n",
+            &[],
+            &["band.toml:3:1", "band.torque_curve", "must not fall"],
+        ),
+        (
+            "config.toml",
+            "[abdomen]\nconfig = \"wiggly\"\n",
+            &[],
+            &["config.toml", "abdomen.config", "unknown variant"],
+        ),
+        (
+            "set.toml",
+            "",
+            &["abdomen.m2=1"],
+            &["--set", "abdomen.m2", "did you mean `m2_g`"],
+        ),
+        (
+            "settype.toml",
+            "",
+            &["abdomen.m2_g=heavy"],
+            &["abdomen.m2_g", "invalid type"],
+        ),
+        (
+            "syntax.toml",
+            "[abdomen\n",
+            &[],
+            &["syntax.toml:2:", "TOML syntax error"],
+        ),
+    ];
+    for (name, body, sets, needles) in cases {
+        let msg = error_of(name, body, sets);
+        for needle in *needles {
+            assert!(
+                msg.contains(needle),
+                "{name}: `{msg}` should mention `{needle}`"
+            );
+        }
+    }
+}
+
+#[test]
+fn include_cycles_and_missing_includes_are_refused() {
+    let dir = std::env::temp_dir().join(format!("brb-include-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("a.toml"), "include = \"b.toml\"\n").unwrap();
+    std::fs::write(dir.join("b.toml"), "include = \"a.toml\"\n").unwrap();
+    let msg = brb::scene::load(&dir.join("a.toml"), &[])
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("include cycle"), "{msg}");
+    std::fs::write(dir.join("c.toml"), "include = \"nowhere.toml\"\n").unwrap();
+    let msg = brb::scene::load(&dir.join("c.toml"), &[])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("c.toml:1:1") && msg.contains("does not exist"),
+        "{msg}"
+    );
+    assert!(brb::scene::load(Path::new("scenes/none-such.toml"), &[]).is_err());
+}
