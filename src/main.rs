@@ -25,9 +25,10 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
-    /// Run a scene headless: print a summary, write DIR/NAME.csv.
+    /// Run scenes headless: print a summary each, write DIR/NAME.csv.
     Run {
-        scene: PathBuf,
+        #[arg(required = true)]
+        scenes: Vec<PathBuf>,
         /// Output folder for the CSV.
         #[arg(long, default_value = "out")]
         out: PathBuf,
@@ -66,23 +67,27 @@ fn execute(command: Command) -> Result<(), CliError> {
             Ok(())
         }
         Command::Run {
-            scene,
+            scenes,
             out,
             duration,
             set,
             json,
         } => {
-            let model = cli::load_model(&scene, &set, duration)?;
-            let result = cli::run(&model, Some(&out))?;
-            if json {
-                println!(
-                    "{}",
-                    serde_json::to_string(&result.metrics).expect("metrics serialize")
-                );
-            } else {
-                println!("{}", cli::summary(&result.metrics));
-                if let Some(p) = result.csv {
-                    println!("wrote {}", p.display());
+            // Every scene is checked before any runs, so bad input writes nothing.
+            let models = scenes
+                .iter()
+                .map(|s| cli::load_model(s, &set, duration))
+                .collect::<Result<Vec<_>, _>>()?;
+            for model in &models {
+                let result = cli::run(model, Some(&out))?;
+                if json {
+                    let line = serde_json::to_string(&result.metrics).expect("metrics serialize");
+                    println!("{line}");
+                } else {
+                    println!("{}", cli::summary(&result.metrics));
+                    if let Some(p) = result.csv {
+                        println!("wrote {}", p.display());
+                    }
                 }
             }
             Ok(())

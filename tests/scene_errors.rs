@@ -3,7 +3,8 @@
 use std::path::{Path, PathBuf};
 
 fn write_scene(name: &str, body: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("brb-scene-test-{}", std::process::id()));
+    // One folder per scene: the tests run in parallel.
+    let dir = std::env::temp_dir().join(format!("brb-scene-test-{}-{name}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let robot = std::fs::read_to_string("scenes/brb.toml").unwrap();
     std::fs::write(dir.join("brb.toml"), robot).unwrap();
@@ -136,4 +137,23 @@ fn include_cycles_and_missing_includes_are_refused() {
         "{msg}"
     );
     assert!(brb::scene::load(Path::new("scenes/none-such.toml"), &[]).is_err());
+}
+
+/// The binary: bad input exits 2, says why on stderr, and leaves nothing under --out.
+#[test]
+fn bad_input_exits_2_and_writes_nothing() {
+    let out = std::env::temp_dir().join(format!("brb-out-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let bad = write_scene("cli_bad.toml", "[sim]\ndt_s = -1e-5\n");
+    for args in [
+        vec!["check".to_string(), bad.display().to_string()],
+        vec!["run".into(), "scenes/bench-none.toml".into(), bad.display().to_string(), "--out".into(), out.display().to_string()],
+        vec!["run".into(), "scenes/bench-none.toml".into(), "--set".into(), "sim.dt_s=nan".into(), "--out".into(), out.display().to_string()],
+    ] {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_brb")).args(&args).output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains("sim.dt_s"), "{args:?}: {stderr}");
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
+    }
 }

@@ -1,0 +1,38 @@
+//! Halving the time step (the largest step and the crank's largest turn per step) moves the
+//! flap frequency by less than 0.5 % and the strokes by less than 0.3 deg.
+
+mod common;
+
+use common::{model, run};
+
+#[test]
+fn halving_the_step_changes_frequency_below_half_a_percent() {
+    let metrics = |dt: f64, crank_deg: f64| {
+        let m = model(
+            "scenes/bench-undulating.toml",
+            &[
+                "sim.duration_s=1.0",
+                &format!("sim.dt_s={dt:e}"),
+                &format!("sim.max_crank_step_deg={crank_deg}"),
+            ],
+        );
+        let r = run(&m);
+        brb::metrics::bench(&m, &r.samples, 0.5, 0.0, r.steps)
+    };
+    let coarse = metrics(1e-5, 0.2);
+    let fine = metrics(5e-6, 0.1);
+    let df = (coarse.flap_frequency_hz - fine.flap_frequency_hz) / fine.flap_frequency_hz;
+    println!(
+        "f = {:.4} Hz (dt 1e-5) vs {:.4} Hz (dt 5e-6): {:+.3} %; strokes {:+.2}/{:+.2} vs {:+.2}/{:+.2} deg",
+        coarse.flap_frequency_hz,
+        fine.flap_frequency_hz,
+        100.0 * df,
+        coarse.stroke_up_deg,
+        coarse.stroke_down_deg,
+        fine.stroke_up_deg,
+        fine.stroke_down_deg
+    );
+    assert!(df.abs() < 0.005, "frequency moved {:.3} %", 100.0 * df);
+    assert!((coarse.stroke_up_deg - fine.stroke_up_deg).abs() < 0.3);
+    assert!((coarse.stroke_down_deg - fine.stroke_down_deg).abs() < 0.3);
+}
