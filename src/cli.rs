@@ -84,7 +84,7 @@ pub fn run(model: &Model, out: Option<&Path>) -> Result<RunOutput, CliError> {
     }
     let window = 1.0f64.min(model.sim.duration);
     Ok(RunOutput {
-        metrics: metrics::bench(model, samples, window, wall, run.steps),
+        metrics: metrics::bench(model, &run, window, wall),
         csv,
     })
 }

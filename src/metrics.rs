@@ -2,6 +2,7 @@
 
 use crate::model::Model;
 use crate::probe::Sample;
+use crate::sim::Run;
 use serde::Serialize;
 
 /// Summary of a bench run. Angles in degrees and times in seconds, as the names say.
@@ -55,7 +56,11 @@ pub fn extrema(t: &[f64], y: &[f64]) -> Vec<(f64, f64, bool)> {
 
 /// Stroke statistics over samples: (mean max, mean min, mean downstroke, mean upstroke).
 pub fn strokes(t: &[f64], theta: &[f64]) -> (f64, f64, f64, f64) {
-    let ex = extrema(t, theta);
+    stroke_stats(&extrema(t, theta))
+}
+
+/// Stroke statistics from turning points (t, theta, is_max).
+pub fn stroke_stats(ex: &[(f64, f64, bool)]) -> (f64, f64, f64, f64) {
     let mean = |v: Vec<f64>| {
         if v.is_empty() {
             f64::NAN
@@ -77,16 +82,22 @@ pub fn strokes(t: &[f64], theta: &[f64]) -> (f64, f64, f64, f64) {
     (mean(maxima), mean(minima), mean(down), mean(up))
 }
 
-/// Bench metrics over the last `window` seconds of `samples`.
-pub fn bench(model: &Model, samples: &[Sample], window: f64, wall_s: f64, steps: usize) -> Metrics {
+/// Bench metrics over the last `window` seconds of a run.
+pub fn bench(model: &Model, run: &Run, window: f64, wall_s: f64) -> Metrics {
+    let samples = &run.samples;
+    let steps = run.steps;
     let last = samples.last().copied().unwrap_or_default();
     let start = last.t - window;
     let tail: Vec<&Sample> = samples.iter().filter(|s| s.t >= start - 1e-12).collect();
     let first = tail.first().copied().copied().unwrap_or_default();
     let span = (last.t - first.t).max(f64::MIN_POSITIVE);
-    let t: Vec<f64> = tail.iter().map(|s| s.t).collect();
-    let theta: Vec<f64> = tail.iter().map(|s| s.mean_theta_a()).collect();
-    let (up, down, downstroke, upstroke) = strokes(&t, &theta);
+    let turning: Vec<(f64, f64, bool)> = run
+        .extrema
+        .iter()
+        .copied()
+        .filter(|e| e.0 >= first.t)
+        .collect();
+    let (up, down, downstroke, upstroke) = stroke_stats(&turning);
     let (dmin, dmax) = tail
         .iter()
         .map(|s| s.theta_d)

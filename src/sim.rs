@@ -29,6 +29,10 @@ pub struct Simulation<'m> {
     band_torque: f64,
     drag_torque: [f64; 2],
     theta_a: [f64; 2],
+    /// Mean theta_A at the last two steps, to find its turning points at full step resolution.
+    stroke_history: [(f64, f64); 2],
+    /// Turning points of the mean theta_A: (t, theta_A, is_maximum).
+    pub extrema: Vec<(f64, f64, bool)>,
 }
 
 impl<'m> Simulation<'m> {
@@ -48,9 +52,12 @@ impl<'m> Simulation<'m> {
             band_torque: 0.0,
             drag_torque: [0.0; 2],
             theta_a: [0.0; 2],
+            stroke_history: [(0.0, f64::NAN); 2],
+            extrema: Vec::new(),
         };
         let s = sim.sample();
         sim.theta_a = s.theta_a;
+        sim.stroke_history = [(0.0, s.mean_theta_a()); 2];
         Ok(sim)
     }
 
@@ -106,6 +113,14 @@ impl<'m> Simulation<'m> {
             self.drag_work += self.drag_torque[i] * (a - self.theta_a[i]);
             self.theta_a[i] = a;
         }
+        // The strokes' turning points are sharp where the crank whips through a dead centre,
+        // so they are found here, at every step, rather than in the decimated samples.
+        let now = (self.t, 0.5 * (self.theta_a[0] + self.theta_a[1]));
+        let [(_, a0), (t1, a1)] = self.stroke_history;
+        if (a1 >= a0 && a1 > now.1) || (a1 <= a0 && a1 < now.1) {
+            self.extrema.push((t1, a1, a1 > now.1));
+        }
+        self.stroke_history = [(t1, a1), now];
         self.watch()
     }
 
@@ -198,6 +213,8 @@ impl<'m> Simulation<'m> {
 #[derive(Debug, Clone, Default)]
 pub struct Run {
     pub samples: Vec<Sample>,
+    /// Turning points of the mean theta_A at full step resolution: (t, theta_A, is_maximum).
+    pub extrema: Vec<(f64, f64, bool)>,
     pub steps: usize,
 }
 
@@ -217,6 +234,7 @@ pub fn run(model: &Model) -> Result<Run, (Run, SimError)> {
             return Err((
                 Run {
                     samples,
+                    extrema: sim.extrema,
                     steps: sim.steps,
                 },
                 e,
@@ -229,6 +247,7 @@ pub fn run(model: &Model) -> Result<Run, (Run, SimError)> {
     }
     Ok(Run {
         samples,
+        extrema: sim.extrema,
         steps: sim.steps,
     })
 }

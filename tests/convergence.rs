@@ -17,7 +17,7 @@ fn halving_the_step_changes_frequency_below_half_a_percent() {
             ],
         );
         let r = run(&m);
-        brb::metrics::bench(&m, &r.samples, 0.5, 0.0, r.steps)
+        brb::metrics::bench(&m, &r, 0.5, 0.0)
     };
     let coarse = metrics(1e-5, 0.2);
     let fine = metrics(5e-6, 0.1);

@@ -147,10 +147,26 @@ fn bad_input_exits_2_and_writes_nothing() {
     let bad = write_scene("cli_bad.toml", "[sim]\ndt_s = -1e-5\n");
     for args in [
         vec!["check".to_string(), bad.display().to_string()],
-        vec!["run".into(), "scenes/bench-none.toml".into(), bad.display().to_string(), "--out".into(), out.display().to_string()],
-        vec!["run".into(), "scenes/bench-none.toml".into(), "--set".into(), "sim.dt_s=nan".into(), "--out".into(), out.display().to_string()],
+        vec![
+            "run".into(),
+            "scenes/bench-none.toml".into(),
+            bad.display().to_string(),
+            "--out".into(),
+            out.display().to_string(),
+        ],
+        vec![
+            "run".into(),
+            "scenes/bench-none.toml".into(),
+            "--set".into(),
+            "sim.dt_s=nan".into(),
+            "--out".into(),
+            out.display().to_string(),
+        ],
     ] {
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_brb")).args(&args).output().unwrap();
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_brb"))
+            .args(&args)
+            .output()
+            .unwrap();
         let stderr = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {stderr}");
         assert!(stderr.contains("sim.dt_s"), "{args:?}: {stderr}");

@@ -688,7 +688,7 @@ impl Oracle {
         let tr = self.terms(phi);
         let qd = self.q_drag(tr.dtheta_a, om);
         let q = self.band_torque(self.turns_left(phi)) + qd;
-        let acc = (q - tr.dv - 1.0 * tr.dm * om * om) / tr.m;
+        let acc = (q - tr.dv - 0.5 * tr.dm * om * om) / tr.m;
         [om, acc, qd * om]
     }
 
