@@ -241,17 +241,13 @@ impl<'a> Builder<'a> {
         deflection0: f64,
     ) -> MultibodyJointHandle {
         let basis = Rotation::from_rotation_arc(Vector::X, axis);
-        let (f1, f2) = self.frames(parent, child, anchor, basis);
-        let joint = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
-            .local_frame1(f1)
-            .local_frame2(f2)
-            .build();
-        let h = self
-            .physics
-            .multibody_joints
-            .insert(parent, child, joint, true)
-            .expect("the mechanism is a tree");
-        self.last_joint = Some(h);
+        let h = self.tree_joint(
+            parent,
+            child,
+            anchor,
+            basis,
+            JointAxesMask::LOCKED_REVOLUTE_AXES,
+        );
         if k > 0.0 {
             self.springs.push((h, 3, k, deflection0));
         }
@@ -276,29 +272,49 @@ impl<'a> Builder<'a> {
         axis: Vector,
     ) {
         let basis = Rotation::from_rotation_arc(Vector::X, axis);
-        let (f1, f2) = self.frames(parent, child, anchor, basis);
-        let joint = GenericJointBuilder::new(JointAxesMask::LOCKED_PRISMATIC_AXES)
-            .local_frame1(f1)
-            .local_frame2(f2)
-            .build();
-        self.physics
-            .multibody_joints
-            .insert(parent, child, joint, true)
-            .expect("the mechanism is a tree");
+        self.tree_joint(
+            parent,
+            child,
+            anchor,
+            basis,
+            JointAxesMask::LOCKED_PRISMATIC_AXES,
+        );
     }
 
     /// A multibody fixed joint: `child` rigid with `parent` at their current poses.
     pub fn weld(&mut self, parent: RigidBodyHandle, child: RigidBodyHandle) {
         let anchor = self.physics.bodies[child].translation();
-        let (f1, f2) = self.frames(parent, child, anchor, Rotation::IDENTITY);
-        let joint = GenericJointBuilder::new(JointAxesMask::LOCKED_FIXED_AXES)
+        self.tree_joint(
+            parent,
+            child,
+            anchor,
+            Rotation::IDENTITY,
+            JointAxesMask::LOCKED_FIXED_AXES,
+        );
+    }
+
+    /// A multibody joint with frames that coincide at the current poses, freeing what `locked`
+    /// does not lock.
+    fn tree_joint(
+        &mut self,
+        parent: RigidBodyHandle,
+        child: RigidBodyHandle,
+        anchor: Vector,
+        basis: Rotation,
+        locked: JointAxesMask,
+    ) -> MultibodyJointHandle {
+        let (f1, f2) = self.frames(parent, child, anchor, basis);
+        let joint = GenericJointBuilder::new(locked)
             .local_frame1(f1)
             .local_frame2(f2)
             .build();
-        self.physics
+        let h = self
+            .physics
             .multibody_joints
             .insert(parent, child, joint, true)
             .expect("the mechanism is a tree");
+        self.last_joint = Some(h);
+        h
     }
 
     /// A loop-closing impulse joint locking the translations `locked` (x, y, z of the frame
