@@ -251,15 +251,7 @@ impl<'a> Builder<'a> {
         if k > 0.0 {
             self.springs.push((h, 3, k, deflection0));
         }
-        let axis_local = self.physics.bodies[parent].rotation().inverse() * axis;
-        self.hinges.push(Hinge {
-            name,
-            parent,
-            child,
-            axis: axis_local,
-            k,
-            explicit: false,
-        });
+        self.push_hinge(name, parent, child, axis, k, false);
         h
     }
 
@@ -368,14 +360,27 @@ impl<'a> Builder<'a> {
         axis: Vector,
         k: f64,
     ) {
-        let axis_local = self.physics.bodies[parent].rotation().inverse() * axis;
+        self.push_hinge(name, parent, child, axis, k, true);
+    }
+
+    /// Records a hinge for the probes, its world `axis` stored in the parent's frame.
+    fn push_hinge(
+        &mut self,
+        name: &'static str,
+        parent: RigidBodyHandle,
+        child: RigidBodyHandle,
+        axis: Vector,
+        k: f64,
+        explicit: bool,
+    ) {
+        let axis = self.physics.bodies[parent].rotation().inverse() * axis;
         self.hinges.push(Hinge {
             name,
             parent,
             child,
-            axis: axis_local,
+            axis,
             k,
-            explicit: true,
+            explicit,
         });
     }
 }
