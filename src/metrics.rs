@@ -31,32 +31,16 @@ pub struct Metrics {
     pub real_time_factor: f64,
 }
 
-/// Local extrema of `y(t)` refined by a parabola through the three samples around each.
-/// Returns (time, value, is_max).
-pub fn extrema(t: &[f64], y: &[f64]) -> Vec<(f64, f64, bool)> {
-    let mut out = Vec::new();
-    for i in 1..y.len().saturating_sub(1) {
-        let (a, b, c) = (y[i - 1], y[i], y[i + 1]);
-        let is_max = b >= a && b > c;
-        let is_min = b <= a && b < c;
-        if !(is_max || is_min) {
-            continue;
-        }
-        let denom = a - 2.0 * b + c;
-        let (dt, val) = if denom.abs() > 0.0 {
-            let off = 0.5 * (a - c) / denom;
-            (off * (t[i + 1] - t[i - 1]) / 2.0, b - 0.25 * (a - c) * off)
-        } else {
-            (0.0, b)
-        };
-        out.push((t[i] + dt, val, is_max));
+/// Whether the middle of three successive values is a turning point: `Some(true)` for a
+/// maximum, `Some(false)` for a minimum.
+pub fn turning_point(before: f64, at: f64, after: f64) -> Option<bool> {
+    if at >= before && at > after {
+        Some(true)
+    } else if at <= before && at < after {
+        Some(false)
+    } else {
+        None
     }
-    out
-}
-
-/// Stroke statistics over samples: (mean max, mean min, mean downstroke, mean upstroke).
-pub fn strokes(t: &[f64], theta: &[f64]) -> (f64, f64, f64, f64) {
-    stroke_stats(&extrema(t, theta))
 }
 
 /// Stroke statistics from turning points (t, theta, is_max).
@@ -143,7 +127,10 @@ mod tests {
             .iter()
             .map(|t| (std::f64::consts::TAU * 5.0 * t).sin())
             .collect();
-        let (up, down, ds, us) = strokes(&t, &y);
+        let turning: Vec<(f64, f64, bool)> = (1..y.len() - 1)
+            .filter_map(|i| turning_point(y[i - 1], y[i], y[i + 1]).map(|m| (t[i], y[i], m)))
+            .collect();
+        let (up, down, ds, us) = stroke_stats(&turning);
         assert!((up - 1.0).abs() < 1e-4 && (down + 1.0).abs() < 1e-4);
         assert!(
             (ds - 0.1).abs() < 1e-5 && (us - 0.1).abs() < 1e-5,

@@ -94,14 +94,7 @@ pub fn read(m: &Model, world: &World, sample: &mut Sample) {
     }
     sample.spring_potential = spring;
     for (i, side) in world.sides.iter().enumerate() {
-        let find = |name: &str, child| {
-            world
-                .hinges
-                .iter()
-                .find(|h| h.name == name && h.child == child)
-                .map(|h| h.deflection(bodies))
-                .unwrap_or(0.0)
-        };
+        let find = |name, child| world.hinge_deflection(name, child);
         sample.theta_a[i] = find("A", side.wing_base);
         sample.theta_b[i] = find("B", side.wall);
         sample.theta_c[i] = find("C", side.wall);

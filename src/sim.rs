@@ -52,7 +52,7 @@ impl<'m> Simulation<'m> {
             band_torque: 0.0,
             drag_torque: [0.0; 2],
             theta_a: [0.0; 2],
-            stroke_history: [(0.0, f64::NAN); 2],
+            stroke_history: [(0.0, 0.0); 2],
             extrema: Vec::new(),
         };
         let s = sim.sample();
@@ -102,14 +102,8 @@ impl<'m> Simulation<'m> {
         self.crank_wrapped = wrapped;
         self.crank_turned += dphi;
         self.band_work += self.band_torque * dphi;
-        let bodies = &w.physics.bodies;
         for (i, side) in w.sides.iter().enumerate() {
-            let a = w
-                .hinges
-                .iter()
-                .find(|h| h.name == "A" && h.child == side.wing_base)
-                .map(|h| h.deflection(bodies))
-                .unwrap_or(0.0);
+            let a = w.hinge_deflection("A", side.wing_base);
             self.drag_work += self.drag_torque[i] * (a - self.theta_a[i]);
             self.theta_a[i] = a;
         }
@@ -117,8 +111,8 @@ impl<'m> Simulation<'m> {
         // so they are found here, at every step, rather than in the decimated samples.
         let now = (self.t, 0.5 * (self.theta_a[0] + self.theta_a[1]));
         let [(_, a0), (t1, a1)] = self.stroke_history;
-        if (a1 >= a0 && a1 > now.1) || (a1 <= a0 && a1 < now.1) {
-            self.extrema.push((t1, a1, a1 > now.1));
+        if let Some(is_max) = crate::metrics::turning_point(a0, a1, now.1) {
+            self.extrema.push((t1, a1, is_max));
         }
         self.stroke_history = [(t1, a1), now];
         self.watch()

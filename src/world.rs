@@ -432,4 +432,14 @@ impl World {
     pub fn bodies(&self) -> &RigidBodySet {
         &self.physics.bodies
     }
+
+    /// Deflection of the hinge `name` that carries `child` (0 where there is none, e.g. the
+    /// feathering hinge of a welded wing).
+    pub fn hinge_deflection(&self, name: &str, child: RigidBodyHandle) -> f64 {
+        self.hinges
+            .iter()
+            .find(|h| h.name == name && h.child == child)
+            .map(|h| h.deflection(&self.physics.bodies))
+            .unwrap_or(0.0)
+    }
 }
