@@ -1,29 +1,274 @@
 //! The aerodynamics stage: forces of the air on the wings, injected before each rapier step.
 //!
-//! For now the lumped quadratic model of the mechanism issue: each flapping hinge feels the
-//! paper's drag moment M_Fdrag (Eq. 16) for a flat wing held at a fixed angle of attack,
-//! `-c theta_a'|theta_a'|` with `c = 1/2 rho C_D int c(r) r^3 dr` over the planform.
+//! Two models (`aero.model`):
+//! - `blade`: the paper's quasi-steady blade elements (Section III-B) applied in 3D. Each wing
+//!   is cut into spanwise strips; each strip sees the air relative to its quarter-chord
+//!   point, from the wing body's actual linear and angular velocity (flapping, feathering and
+//!   body motion all count), minus the spanwise component. Drag (Eq. 14) lies along that
+//!   air, lift (Eq. 15) perpendicular to it in the chord plane, with Lee et al.'s
+//!   coefficients (Eqs. 19-20) at the running Reynolds number (Eq. 17).
+//! - `quadratic`: the lumped drag moment `-c theta_A'|theta_A'|` on each flapping hinge, for
+//!   testing the mechanism on its own.
+//!
+//! The air acts on the wings only: there is no reaction on the fuselage.
 
-use crate::model::Model;
+use crate::model::{Model, Strip};
 use crate::rapier::prelude::*;
-use crate::scene::AeroModel;
+use crate::scene::{AeroModel, AoaMode};
 use crate::world::World;
+use crate::{model::WingModel, wing};
 
-/// Applies the air's torques; returns each side's drag torque about its flapping axis.
-pub fn apply(m: &Model, world: &mut World) -> [f64; 2] {
-    let mut out = [0.0; 2];
-    if m.aero.model == AeroModel::None {
-        return out;
+/// Below this Re Lee et al.'s laws leave their range (A_L turns negative near Re = 5).
+pub const RE_MIN: f64 = 100.0;
+
+/// Lee et al.'s Reynolds-number laws for the translational coefficients (Section III-B).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Coefficients {
+    pub a_d: f64,
+    pub c_d0: f64,
+    pub a_l: f64,
+}
+
+impl Coefficients {
+    pub fn at(re: f64) -> Self {
+        let re = re.max(RE_MIN);
+        Coefficients {
+            a_d: 1.873 - 3.14 * re.powf(-0.369),
+            c_d0: 0.031 + 10.48 * re.powf(-0.764),
+            a_l: 1.966 - 3.94 * re.powf(-0.429),
+        }
     }
-    let bodies = &mut world.physics.bodies;
-    let fus_rot = *bodies[world.fuselage].rotation();
-    let fus_w = bodies[world.fuselage].angvel();
-    for (i, side) in world.sides.iter().enumerate() {
-        let axis = fus_rot * (side.sign * Vector::X);
-        let rate = (bodies[side.wing_base].angvel() - fus_w).dot(axis);
-        let tau = -m.aero.quadratic_c * rate * rate.abs();
-        bodies[side.wing].add_torque(axis * tau, true);
-        out[i] = tau;
+    /// Eq. (19): C_Dt = C_D0 + A_D (1 - cos 2 alpha).
+    pub fn drag(&self, alpha: f64) -> f64 {
+        self.c_d0 + self.a_d * (1.0 - (2.0 * alpha).cos())
     }
-    out
+    /// Eq. (20): C_Lt = A_L sin 2 alpha.
+    pub fn lift(&self, alpha: f64) -> f64 {
+        self.a_l * (2.0 * alpha).sin()
+    }
+}
+
+/// The air's force on one strip.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StripForce {
+    /// Quarter-chord point, world frame.
+    pub point: Vector,
+    pub drag: Vector,
+    pub lift: Vector,
+    /// Angle between the chord and the incident air, in [0, pi/2].
+    pub alpha: f64,
+}
+
+/// A strip's orientation in the world: unit span (root to tip), chord (leading to trailing
+/// edge) and the membrane's normal.
+#[derive(Debug, Clone, Copy)]
+pub struct StripFrame {
+    pub span: Vector,
+    pub chord: Vector,
+    pub normal: Vector,
+}
+
+/// Eqs. (14)-(15) on one strip of area `area` with air velocity `air` relative to it.
+/// `fixed_alpha` is the paper's mode: coefficients at that angle, the strip taken to pitch
+/// with its leading edge first, so lift points to the leading-edge side.
+pub fn strip_force(
+    air: Vector,
+    f: &StripFrame,
+    area: f64,
+    rho: f64,
+    coeffs: &Coefficients,
+    fixed_alpha: Option<f64>,
+) -> StripForce {
+    // Spanwise flow does not load a quasi-steady strip.
+    let u = air - f.span * air.dot(f.span);
+    let speed2 = u.length_squared();
+    if speed2 == 0.0 {
+        return StripForce::default();
+    }
+    let w = u / speed2.sqrt();
+    let (u_c, u_n) = (u.dot(f.chord), u.dot(f.normal));
+    let alpha_geo = u_n.abs().atan2(u_c.abs());
+    // The side the air comes from: the resultant pushes the membrane away from it.
+    let n_s = if u_n >= 0.0 { f.normal } else { -f.normal };
+    let away = n_s - w * n_s.dot(w);
+    let lead = -f.chord - w * (-f.chord).dot(w);
+    let lift_dir = match fixed_alpha {
+        Some(_) if lead.length_squared() > 1e-12 => lead.normalize(),
+        _ if away.length_squared() > 1e-12 => away.normalize(),
+        _ => Vector::ZERO,
+    };
+    let alpha = fixed_alpha.unwrap_or(alpha_geo);
+    let q = 0.5 * rho * speed2 * area;
+    StripForce {
+        point: Vector::ZERO,
+        drag: w * (q * coeffs.drag(alpha)),
+        lift: lift_dir * (q * coeffs.lift(alpha)),
+        alpha: alpha_geo,
+    }
+}
+
+/// Totals on one wing for probes and recordings, world frame.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct WingLoads {
+    pub force: Vector,
+    /// Moment of the forces about the world origin: sum p x F, so the moment about any point
+    /// P is `moment_o - P x force`.
+    pub moment_o: Vector,
+    pub drag: Vector,
+    pub lift: Vector,
+    /// The paper's scalar sums (Eqs. 14-15 over the strips): magnitudes of drag and lift.
+    pub drag_n: f64,
+    pub lift_n: f64,
+    /// Moment about the flapping hinge A's axis (the paper's M_Fdrag, Eq. 16, in 3D).
+    pub flap_moment: f64,
+    /// Geometric angle of attack at R2.
+    pub aoa_r2: f64,
+}
+
+/// The stage's state: the running reference speed and the last forces, kept for probes.
+#[derive(Debug, Clone)]
+pub struct Stage {
+    /// U_ref of Re: fixed, or f l of the last completed stroke cycle (Eq. 17).
+    pub u_ref: f64,
+    /// Distance travelled by the point at R2 since release and since the cycle began.
+    travelled: f64,
+    cycle_travelled: f64,
+    cycle_start: Option<f64>,
+    pub loads: [WingLoads; 2],
+    /// Strip forces of each wing, root to tip.
+    pub strips: [Vec<StripForce>; 2],
+}
+
+impl Stage {
+    pub fn new(m: &Model) -> Self {
+        let n = m.aero.strips.len();
+        Stage {
+            u_ref: m.aero.u_ref.unwrap_or(0.0),
+            travelled: 0.0,
+            cycle_travelled: 0.0,
+            cycle_start: None,
+            loads: [WingLoads::default(); 2],
+            strips: [
+                vec![StripForce::default(); n],
+                vec![StripForce::default(); n],
+            ],
+        }
+    }
+
+    /// Re = cbar U_ref / nu (Eq. 17).
+    pub fn reynolds(&self, m: &Model) -> f64 {
+        m.wing.cbar * self.u_ref / m.aero.nu
+    }
+
+    /// Advances the running U_ref by a step in which theta_A changed by `dtheta`, ending at
+    /// `t`; `cycle_end` says a stroke cycle closed (an upper turning point of theta_A).
+    pub fn track(&mut self, m: &Model, t: f64, dtheta: f64, cycle_end: bool) {
+        if m.aero.u_ref.is_some() {
+            return;
+        }
+        let ds = m.wing.r2 * dtheta.abs();
+        self.travelled += ds;
+        self.cycle_travelled += ds;
+        if cycle_end {
+            if let Some(t0) = self.cycle_start {
+                self.u_ref = self.cycle_travelled / (t - t0);
+            }
+            self.cycle_start = Some(t);
+            self.cycle_travelled = 0.0;
+        } else if self.cycle_start.is_none() || self.u_ref == 0.0 {
+            // Until a whole cycle has been seen: the mean speed since release.
+            self.u_ref = self.travelled / t;
+        }
+    }
+
+    /// Computes the air's forces on both wings and adds them to the wing bodies.
+    pub fn apply(&mut self, m: &Model, world: &mut World) {
+        self.loads = [WingLoads::default(); 2];
+        match m.aero.model {
+            AeroModel::None => {}
+            AeroModel::Quadratic => self.apply_quadratic(m, world),
+            AeroModel::Blade => self.apply_blade(m, world),
+        }
+    }
+
+    fn apply_quadratic(&mut self, m: &Model, world: &mut World) {
+        let bodies = &mut world.physics.bodies;
+        let fus_rot = *bodies[world.fuselage].rotation();
+        let fus_w = bodies[world.fuselage].angvel();
+        for (i, side) in world.sides.iter().enumerate() {
+            let axis = fus_rot * (side.sign * Vector::X);
+            let rate = (bodies[side.wing_base].angvel() - fus_w).dot(axis);
+            let tau = -m.aero.quadratic_c * rate * rate.abs();
+            bodies[side.wing].add_torque(axis * tau, true);
+            self.loads[i].moment_o = axis * tau;
+            self.loads[i].flap_moment = tau;
+        }
+    }
+
+    fn apply_blade(&mut self, m: &Model, world: &mut World) {
+        let a = &m.aero;
+        let coeffs = Coefficients::at(self.reynolds(m));
+        let fixed_alpha = (a.aoa == AoaMode::Paper).then_some(a.paper_aoa);
+        let bodies = &mut world.physics.bodies;
+        let fus = *bodies[world.fuselage].position();
+        for (i, side) in world.sides.iter().enumerate() {
+            let rb = &bodies[side.wing];
+            let frame = wing_frame(&m.wing, side.sign, rb.rotation());
+            let origin = rb.translation();
+            let mut loads = WingLoads::default();
+            for (strip, out) in a.strips.iter().zip(self.strips[i].iter_mut()) {
+                let p = quarter_chord(origin, &frame, strip);
+                let air = a.wind - rb.velocity_at_point(p);
+                let mut f = strip_force(
+                    air,
+                    &frame,
+                    strip.chord * strip.dr,
+                    a.rho,
+                    &coeffs,
+                    fixed_alpha,
+                );
+                f.point = p;
+                loads.drag += f.drag;
+                loads.lift += f.lift;
+                loads.drag_n += f.drag.length();
+                loads.lift_n += f.lift.length();
+                loads.moment_o += p.cross(f.drag + f.lift);
+                *out = f;
+            }
+            // The angle of attack at R2, for the probes (a strip of zero width there).
+            let r2 = Strip {
+                r: m.wing.r2,
+                chord: m.wing.chord(m.wing.r2),
+                dr: 0.0,
+            };
+            let p = quarter_chord(origin, &frame, &r2);
+            let air = a.wind - rb.velocity_at_point(p);
+            loads.aoa_r2 = strip_force(air, &frame, 0.0, a.rho, &coeffs, None).alpha;
+            loads.force = loads.drag + loads.lift;
+            // The flapping hinge A lies on the body x axis through the spar root.
+            let axis = fus.rotation * (side.sign * Vector::X);
+            loads.flap_moment = axis.dot(loads.moment_o - origin.cross(loads.force));
+            self.loads[i] = loads;
+        }
+        for (i, side) in world.sides.iter().enumerate() {
+            let rb = &mut bodies[side.wing];
+            for f in &self.strips[i] {
+                rb.add_force_at_point(f.drag + f.lift, f.point, true);
+            }
+        }
+    }
+}
+
+/// The wing's span, chord and normal in the world, from its body's rotation.
+pub fn wing_frame(w: &WingModel, sign: f64, rot: &Rotation) -> StripFrame {
+    StripFrame {
+        span: *rot * wing::spar_dir(w, sign),
+        chord: *rot * -Vector::X,
+        normal: *rot * wing::normal_dir(w, sign),
+    }
+}
+
+/// A strip's quarter-chord point: the spar is the leading edge.
+fn quarter_chord(origin: Vector, f: &StripFrame, s: &Strip) -> Vector {
+    origin + f.span * s.r + f.chord * (0.25 * s.chord)
 }

@@ -28,6 +28,7 @@ mod tests {
     fn band() -> BandModel {
         BandModel {
             turns_wound: 80.0,
+            damping: 0.0,
             curve: vec![(0.0, 0.0), (40.0, 0.01), (80.0, 0.03)],
         }
     }

@@ -89,10 +89,38 @@ pub fn run(model: &Model, out: Option<&Path>) -> Result<RunOutput, CliError> {
     })
 }
 
+/// Fills `lift_gain_pct` of every result whose scene names a baseline: from the baseline's
+/// own result when it was run too, else by running it (same overrides, no files written).
+pub fn fill_lift_gains(
+    models: &[Model],
+    results: &mut [RunOutput],
+    sets: &[String],
+    duration: Option<f64>,
+) -> Result<(), CliError> {
+    let key = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+    for i in 0..models.len() {
+        let Some(base) = &models[i].baseline else {
+            continue;
+        };
+        let found = models.iter().position(|m| key(&m.file) == key(base));
+        let base_lift = match found {
+            Some(j) => results[j].metrics.mean_lift_n,
+            None => {
+                run(&load_model(base, sets, duration)?, None)?
+                    .metrics
+                    .mean_lift_n
+            }
+        };
+        results[i].metrics.lift_gain_pct =
+            Some(100.0 * (results[i].metrics.mean_lift_n / base_lift - 1.0));
+    }
+    Ok(())
+}
+
 /// A short human summary of the metrics.
 pub fn summary(m: &Metrics) -> String {
     format!(
-        "{}: {:.3} Hz, stroke {:+.1} / {:+.1} deg, downstroke {:.1} ms, upstroke {:.1} ms, abdomen +/-{:.2} deg, {:.1} turns used, loop drift {:.2} um, {} steps in {:.1} s ({:.2}x real time)",
+        "{}: {:.3} Hz, stroke {:+.1} / {:+.1} deg, downstroke {:.1} ms, upstroke {:.1} ms, abdomen +/-{:.2} deg, lift {:.4} N{}, drag {:.4} N, AoA mid-stroke {:.1} deg, pitch moment +/-{:.2} mN m, {:.1} turns used, loop drift {:.2} um, {} steps in {:.1} s ({:.2}x real time)",
         m.scene,
         m.flap_frequency_hz,
         m.stroke_up_deg,
@@ -100,6 +128,13 @@ pub fn summary(m: &Metrics) -> String {
         m.downstroke_s * 1e3,
         m.upstroke_s * 1e3,
         m.abdomen_amplitude_deg,
+        m.mean_lift_n,
+        m.lift_gain_pct
+            .map(|g| format!(" ({g:+.2} % on baseline)"))
+            .unwrap_or_default(),
+        m.mean_drag_n,
+        m.angle_of_attack_mid_deg,
+        m.pitch_moment_amplitude_nm * 1e3,
         m.turns_used,
         m.loop_drift_max_m * 1e6,
         m.steps,

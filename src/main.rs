@@ -78,14 +78,18 @@ fn execute(command: Command) -> Result<(), CliError> {
                 .iter()
                 .map(|s| cli::load_model(s, &set, duration))
                 .collect::<Result<Vec<_>, _>>()?;
-            for model in &models {
-                let result = cli::run(model, Some(&out))?;
+            let mut results = models
+                .iter()
+                .map(|m| cli::run(m, Some(&out)))
+                .collect::<Result<Vec<_>, _>>()?;
+            cli::fill_lift_gains(&models, &mut results, &set, duration)?;
+            for result in &results {
                 if json {
                     let line = serde_json::to_string(&result.metrics).expect("metrics serialize");
                     println!("{line}");
                 } else {
                     println!("{}", cli::summary(&result.metrics));
-                    if let Some(p) = result.csv {
+                    if let Some(p) = &result.csv {
                         println!("wrote {}", p.display());
                     }
                 }

@@ -24,6 +24,26 @@ pub struct Metrics {
     pub loop_drift_max_m: f64,
     /// Largest left-right difference of theta_A over the run.
     pub wing_asymmetry_max_deg: f64,
+    /// The paper's lift and drag (Eqs. 14-15 summed over strips and both wings), time means.
+    pub mean_lift_n: f64,
+    pub mean_drag_n: f64,
+    /// Mean of the air's total force on both wings along the body's z (up) and x (forward).
+    pub mean_vertical_force_n: f64,
+    pub mean_thrust_n: f64,
+    /// Mean lift of the left wing over the right's, minus one.
+    pub lift_asymmetry_pct: f64,
+    /// Mean lift against the scene's baseline (`baseline = "..."`), percent.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lift_gain_pct: Option<f64>,
+    /// Half the peak-to-peak of the paper's Eq. (22) moments: total, drag and abdomen parts.
+    pub pitch_moment_amplitude_nm: f64,
+    pub pitch_moment_drag_amplitude_nm: f64,
+    pub pitch_moment_abdomen_amplitude_nm: f64,
+    /// Half the peak-to-peak of the air's own pitching moment about the centre of mass.
+    pub aero_pitch_amplitude_nm: f64,
+    /// Geometric angle of attack at R2 as theta_A passes mid-stroke, both ways, both wings.
+    pub angle_of_attack_mid_deg: f64,
+    pub reynolds: f64,
     pub steps: usize,
     pub sim_time_s: f64,
     pub wall_s: f64,
@@ -89,8 +109,42 @@ pub fn bench(model: &Model, run: &Run, window: f64, wall_s: f64) -> Metrics {
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), d| {
             (lo.min(d), hi.max(d))
         });
+    let mean = |f: &dyn Fn(&Sample) -> f64| {
+        tail.iter().map(|s| f(s)).sum::<f64>() / tail.len().max(1) as f64
+    };
+    let half_swing = |f: &dyn Fn(&Sample) -> f64| {
+        let (lo, hi) = tail
+            .iter()
+            .map(|s| f(s))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v), hi.max(v))
+            });
+        if hi >= lo {
+            0.5 * (hi - lo)
+        } else {
+            0.0
+        }
+    };
+    let lift_left = mean(&|s| s.lift_n[0]);
+    let lift_right = mean(&|s| s.lift_n[1]);
     Metrics {
         scene: model.name.clone(),
+        mean_lift_n: lift_left + lift_right,
+        mean_drag_n: mean(&|s| s.drag_n[0] + s.drag_n[1]),
+        mean_vertical_force_n: mean(&|s| s.aero_force[2]),
+        mean_thrust_n: mean(&|s| s.aero_force[0]),
+        lift_asymmetry_pct: if lift_right > 0.0 {
+            100.0 * (lift_left / lift_right - 1.0)
+        } else {
+            0.0
+        },
+        lift_gain_pct: None,
+        pitch_moment_amplitude_nm: half_swing(&|s| s.m_total),
+        pitch_moment_drag_amplitude_nm: half_swing(&|s| s.m_drag),
+        pitch_moment_abdomen_amplitude_nm: half_swing(&|s| s.m_abdomen),
+        aero_pitch_amplitude_nm: half_swing(&|s| s.aero_pitch),
+        angle_of_attack_mid_deg: aoa_mid(&tail, 0.5 * (up + down)).to_degrees(),
+        reynolds: last.reynolds,
         flap_frequency_hz: (last.crank - first.crank) / std::f64::consts::TAU / span,
         stroke_up_deg: up.to_degrees(),
         stroke_down_deg: down.to_degrees(),
@@ -112,6 +166,29 @@ pub fn bench(model: &Model, run: &Run, window: f64, wall_s: f64) -> Metrics {
         sim_time_s: last.t,
         wall_s,
         real_time_factor: last.t / wall_s.max(1e-12),
+    }
+}
+
+/// Mean angle of attack at R2 where the mean theta_A crosses `mid`, interpolated between
+/// samples; NaN if it never does.
+fn aoa_mid(tail: &[&Sample], mid: f64) -> f64 {
+    let mut sum = 0.0;
+    let mut n = 0usize;
+    for w in tail.windows(2) {
+        let (a0, a1) = (w[0].mean_theta_a() - mid, w[1].mean_theta_a() - mid);
+        if a0 == a1 || a0.signum() == a1.signum() {
+            continue;
+        }
+        let f = a0 / (a0 - a1);
+        for side in 0..2 {
+            sum += w[0].aoa_r2[side] + f * (w[1].aoa_r2[side] - w[0].aoa_r2[side]);
+            n += 1;
+        }
+    }
+    if n == 0 {
+        f64::NAN
+    } else {
+        sum / n as f64
     }
 }
 

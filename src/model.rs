@@ -6,7 +6,7 @@
 //! nowhere else.
 
 use crate::rapier::prelude::{Matrix, Vector};
-use crate::scene::{AbdomenConfig, AeroModel, LoadedScene, Scene, SceneError};
+use crate::scene::{AbdomenConfig, AeroModel, AoaMode, LoadedScene, Scene, SceneError};
 use crate::thorax;
 
 const MM: f64 = 1e-3;
@@ -51,6 +51,8 @@ pub struct BandModel {
     pub turns_wound: f64,
     /// (turns left, torque N m), rising from (0, 0).
     pub curve: Vec<(f64, f64)>,
+    /// Viscous loss on the crank, N m s/rad.
+    pub damping: f64,
 }
 
 /// Planform and mass distribution of one wing (Table II, Fig. 3b).
@@ -100,6 +102,21 @@ fn chord(l6: f64, l7: f64, cr: f64, phi: f64, r: f64) -> f64 {
     } else {
         b * (l6 - r) / (l6 - a)
     }
+}
+
+/// N equal strips over the span, each with the chord at its middle.
+fn strips(w: &WingModel, n: usize) -> Vec<Strip> {
+    let dr = w.l6 / n as f64;
+    (0..n)
+        .map(|i| {
+            let r = (i as f64 + 0.5) * dr;
+            Strip {
+                r,
+                chord: w.chord(r),
+                dr,
+            }
+        })
+        .collect()
 }
 
 /// Integral over the planform of f(r, chord(r)) dr by composite Simpson on a fine grid.
@@ -160,6 +177,16 @@ pub struct FuselageModel {
     pub mass: f64,
     pub nose_x: f64,
     pub rod_length: f64,
+    /// Table III's d_c: centre of mass behind the nose.
+    pub dc: f64,
+}
+
+/// One spanwise blade element: its mid-span radius along the spar, chord and width.
+#[derive(Debug, Clone, Copy)]
+pub struct Strip {
+    pub r: f64,
+    pub chord: f64,
+    pub dr: f64,
 }
 
 #[derive(Debug, Clone)]
@@ -168,6 +195,14 @@ pub struct AeroParams {
     pub rho: f64,
     pub nu: f64,
     pub drag_cd: f64,
+    /// Blade elements of one wing, root to tip.
+    pub strips: Vec<Strip>,
+    pub aoa: AoaMode,
+    pub paper_aoa: f64,
+    /// Fixed U_ref of Re, or `None` for the running f l.
+    pub u_ref: Option<f64>,
+    /// Uniform wind, world frame.
+    pub wind: Vector,
     /// Quadratic model: flapping-hinge drag torque = -c theta'|theta'|, c = 1/2 rho C_D int c r^3 dr
     /// (the paper's M_Fdrag, Eq. (16), with u = r theta').
     pub quadratic_c: f64,
@@ -190,6 +225,9 @@ pub struct SimParams {
 #[derive(Debug, Clone)]
 pub struct Model {
     pub name: String,
+    /// The scene file it was compiled from, and the scene its lift is compared with.
+    pub file: std::path::PathBuf,
+    pub baseline: Option<std::path::PathBuf>,
     pub thorax: ThoraxModel,
     pub crank: CrankModel,
     pub band: BandModel,
@@ -236,6 +274,7 @@ impl Model {
         let band = BandModel {
             turns_wound: b.turns_wound,
             curve: b.torque_curve.iter().map(|p| (p[0], p[1])).collect(),
+            damping: b.damping_mnm_s_per_rad * MNM,
         };
         let wing = compile_wing(loaded)?;
         let a = &s.abdomen;
@@ -254,6 +293,7 @@ impl Model {
             mass: s.fuselage.mass_g * G,
             nose_x: s.fuselage.nose_x_mm * MM,
             rod_length: s.fuselage.rod_length_mm * MM,
+            dc: s.fuselage.dc_mm * MM,
         };
         let int_cr3 = planform_integral(wing.l6, wing.l7, wing.cr, wing.phi, |r, c| c * r.powi(3));
         let aero = AeroParams {
@@ -262,6 +302,11 @@ impl Model {
             nu: s.aero.nu_m2_s,
             drag_cd: s.aero.drag_cd,
             quadratic_c: 0.5 * s.aero.rho_kg_m3 * s.aero.drag_cd * int_cr3,
+            strips: strips(&wing, s.aero.strips),
+            aoa: s.aero.aoa,
+            paper_aoa: s.aero.paper_aoa_deg.to_radians(),
+            u_ref: s.aero.u_ref_m_s,
+            wind: Vector::from_array(s.aero.wind_m_s),
         };
         let sim_s = &s.sim;
         let sample_every = if sim_s.sample_hz > 0.0 {
@@ -281,6 +326,8 @@ impl Model {
         };
         Ok(Model {
             name: s.name.clone(),
+            file: loaded.file.clone(),
+            baseline: loaded.baseline(),
             thorax,
             crank,
             band,

@@ -5,38 +5,66 @@ use crate::probe::Sample;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// The CSV header: one column per quantity, unit in the name.
-pub const CSV_HEADER: &str = "t_s,crank_deg,turns_left,band_torque_nm,slider_mm,theta_a_deg,theta_a_left_deg,theta_a_right_deg,theta_b_deg,theta_c_deg,theta_d_deg,feather_left_deg,feather_right_deg,drag_torque_nm,kinetic_j,gravity_potential_j,spring_potential_j,band_work_j,drag_work_j,loop_drift_um";
+/// The CSV columns: name with unit, and how each is read from a sample.
+pub const COLUMNS: &[(&str, fn(&Sample) -> f64)] = &[
+    ("t_s", |s| s.t),
+    ("crank_deg", |s| s.crank.to_degrees()),
+    ("turns_left", |s| s.turns_left),
+    ("band_torque_nm", |s| s.band_torque),
+    ("slider_mm", |s| s.slider * 1e3),
+    ("theta_a_deg", |s| s.mean_theta_a().to_degrees()),
+    ("theta_a_left_deg", |s| s.theta_a[0].to_degrees()),
+    ("theta_a_right_deg", |s| s.theta_a[1].to_degrees()),
+    ("theta_b_deg", |s| s.theta_b[0].to_degrees()),
+    ("theta_c_deg", |s| s.theta_c[0].to_degrees()),
+    ("theta_d_deg", |s| s.theta_d.to_degrees()),
+    ("feather_left_deg", |s| s.feather[0].to_degrees()),
+    ("feather_right_deg", |s| s.feather[1].to_degrees()),
+    ("aoa_r2_left_deg", |s| s.aoa_r2[0].to_degrees()),
+    ("aoa_r2_right_deg", |s| s.aoa_r2[1].to_degrees()),
+    ("reynolds", |s| s.reynolds),
+    ("lift_left_n", |s| s.lift_n[0]),
+    ("lift_right_n", |s| s.lift_n[1]),
+    ("drag_left_n", |s| s.drag_n[0]),
+    ("drag_right_n", |s| s.drag_n[1]),
+    ("aero_force_x_n", |s| s.aero_force[0]),
+    ("aero_force_y_n", |s| s.aero_force[1]),
+    ("aero_force_z_n", |s| s.aero_force[2]),
+    ("aero_moment_a_left_nm", |s| s.aero_moment[0]),
+    ("aero_moment_a_right_nm", |s| s.aero_moment[1]),
+    ("aero_pitch_nm", |s| s.aero_pitch),
+    ("m_drag_nm", |s| s.m_drag),
+    ("m_abdomen_nm", |s| s.m_abdomen),
+    ("m_total_nm", |s| s.m_total),
+    ("kinetic_j", |s| s.kinetic),
+    ("gravity_potential_j", |s| s.gravity_potential),
+    ("spring_potential_j", |s| s.spring_potential),
+    ("band_work_j", |s| s.band_work),
+    ("aero_work_j", |s| s.aero_work),
+    ("loss_work_j", |s| s.loss_work),
+    ("loop_drift_um", |s| s.loop_drift * 1e6),
+];
 
+/// The CSV header line.
+pub fn csv_header() -> String {
+    COLUMNS.iter().map(|c| c.0).collect::<Vec<_>>().join(",")
+}
+
+/// One CSV row; a quantity that does not exist in the run (theta_D without an abdomen) is
+/// left empty.
 pub fn csv_row(s: &Sample) -> String {
-    let d = f64::to_degrees;
-    format!(
-        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-        s.t,
-        d(s.crank),
-        s.turns_left,
-        s.band_torque,
-        s.slider * 1e3,
-        d(s.mean_theta_a()),
-        d(s.theta_a[0]),
-        d(s.theta_a[1]),
-        d(s.theta_b[0]),
-        d(s.theta_c[0]),
-        if s.theta_d.is_finite() {
-            d(s.theta_d).to_string()
-        } else {
-            String::new()
-        },
-        d(s.feather[0]),
-        d(s.feather[1]),
-        s.drag_torque[0],
-        s.kinetic,
-        s.gravity_potential,
-        s.spring_potential,
-        s.band_work,
-        s.drag_work,
-        s.loop_drift * 1e6,
-    )
+    let cells: Vec<String> = COLUMNS
+        .iter()
+        .map(|(_, f)| {
+            let v = f(s);
+            if v.is_finite() {
+                v.to_string()
+            } else {
+                String::new()
+            }
+        })
+        .collect();
+    cells.join(",")
 }
 
 /// Writes `contents` to `path` atomically: a temporary file in the same folder, then a rename.
@@ -70,7 +98,7 @@ fn temp_name(path: &Path) -> PathBuf {
 /// Writes the samples as CSV.
 pub fn write_csv(path: &Path, samples: &[Sample]) -> std::io::Result<()> {
     write_atomic(path, |f| {
-        writeln!(f, "{CSV_HEADER}")?;
+        writeln!(f, "{}", csv_header())?;
         for s in samples {
             writeln!(f, "{}", csv_row(s))?;
         }

@@ -1,5 +1,6 @@
 //! Probes: what one [`Sample`] holds and how it is read from the world.
 
+use crate::aero;
 use crate::model::Model;
 use crate::rapier::prelude::*;
 use crate::world::{signed_angle, World};
@@ -22,14 +23,37 @@ pub struct Sample {
     pub feather: [f64; 2],
     /// Abdomen angle above the horizontal (NaN without an abdomen rod).
     pub theta_d: f64,
-    pub drag_torque: [f64; 2],
+    /// Its rate relative to the fuselage, and (filled after the run) its acceleration.
+    pub theta_d_rate: f64,
+    pub theta_d_acc: f64,
     pub kinetic: f64,
     pub gravity_potential: f64,
     pub spring_potential: f64,
     pub band_work: f64,
-    pub drag_work: f64,
+    /// Work done by the air on the wings since release (negative: the air takes energy).
+    pub aero_work: f64,
+    /// Work done by the band's viscous loss (negative).
+    pub loss_work: f64,
     /// Largest loop-closure drift over the closures.
     pub loop_drift: f64,
+    /// The air's moment about each flapping hinge A (the paper's M_Fdrag, Eq. 16).
+    pub aero_moment: [f64; 2],
+    /// The paper's scalar sums per wing (Eqs. 14-15): drag and lift magnitudes.
+    pub drag_n: [f64; 2],
+    pub lift_n: [f64; 2],
+    /// Total air force on both wings, fuselage frame (x forward, y left, z up).
+    pub aero_force: [f64; 3],
+    /// Total drag, fuselage frame.
+    pub drag_body: [f64; 3],
+    /// The air's pitching moment about the robot's centre of mass, nose-up positive.
+    pub aero_pitch: f64,
+    /// Geometric angle of attack at R2, per wing.
+    pub aoa_r2: [f64; 2],
+    pub reynolds: f64,
+    /// The paper's pitching moments (Eq. 22), filled after the run: M_drag, M_abdomen, M_total.
+    pub m_drag: f64,
+    pub m_abdomen: f64,
+    pub m_total: f64,
 }
 
 impl Sample {
@@ -108,6 +132,13 @@ pub fn read(m: &Model, world: &World, sample: &mut Sample) {
         Some(_) => m.abdomen.theta_d0,
         None => f64::NAN,
     };
+    sample.theta_d_rate = match world.abdomen {
+        Some(h) if m.abdomen.config == crate::scene::AbdomenConfig::Undulating => {
+            let axis = fus.rotation * Vector::Y;
+            (bodies[h].angvel() - bodies[world.fuselage].angvel()).dot(axis)
+        }
+        _ => 0.0,
+    };
     sample.kinetic = kinetic_energy(world);
     sample.gravity_potential = gravity_potential(world, m.sim.gravity);
     sample.loop_drift = world
@@ -115,4 +146,60 @@ pub fn read(m: &Model, world: &World, sample: &mut Sample) {
         .iter()
         .map(|c| c.drift(bodies))
         .fold(0.0, f64::max);
+}
+
+/// The robot's centre of mass, world frame.
+pub fn centre_of_mass(world: &World) -> Vector {
+    let bodies = world.bodies();
+    let (m, mx) = world.bodies.iter().fold((0.0, Vector::ZERO), |(m, mx), h| {
+        let rb = &bodies[*h];
+        (m + rb.mass(), mx + rb.center_of_mass() * rb.mass())
+    });
+    mx / m
+}
+
+/// Reads the aerodynamics stage's last loads into the sample.
+pub fn read_aero(m: &Model, world: &World, stage: &aero::Stage, sample: &mut Sample) {
+    let fus = world.bodies()[world.fuselage].position();
+    let to_body = |v: Vector| (fus.rotation.inverse() * v).to_array();
+    let [l, r] = &stage.loads;
+    sample.aero_moment = [l.flap_moment, r.flap_moment];
+    sample.drag_n = [l.drag_n, r.drag_n];
+    sample.lift_n = [l.lift_n, r.lift_n];
+    sample.aero_force = to_body(l.force + r.force);
+    sample.drag_body = to_body(l.drag + r.drag);
+    let com = centre_of_mass(world);
+    let about_com = l.moment_o + r.moment_o - com.cross(l.force + r.force);
+    // A positive rotation about the body's +y takes the nose down.
+    sample.aero_pitch = -about_com.dot(fus.rotation * Vector::Y);
+    sample.aoa_r2 = [l.aoa_r2, r.aoa_r2];
+    sample.reynolds = stage.reynolds(m);
+}
+
+/// Fills what needs neighbouring samples: theta_D'' by central differences, then the paper's
+/// pitching moments (Eq. 22), written as the paper writes them:
+/// M_total = F_drag (d_c - cbar/4) + m2 (g cos theta_D + d5 theta_D'') d5, with F_drag
+/// positive when the wing moves up (the paper's sign, Eq. 2-3: positive with F1 upward), so
+/// F_drag = -(the drag's body-z component).
+pub fn finish(m: &Model, samples: &mut [Sample]) {
+    let n = samples.len();
+    for i in 0..n {
+        let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
+        let dt = samples[b].t - samples[a].t;
+        samples[i].theta_d_acc = if dt > 0.0 {
+            (samples[b].theta_d_rate - samples[a].theta_d_rate) / dt
+        } else {
+            0.0
+        };
+    }
+    let (ab, g) = (&m.abdomen, m.sim.gravity);
+    for s in samples.iter_mut() {
+        s.m_drag = -s.drag_body[2] * (m.fuselage.dc - m.wing.cbar / 4.0);
+        s.m_abdomen = if s.theta_d.is_finite() {
+            ab.m2 * (g * s.theta_d.cos() + ab.d5 * s.theta_d_acc) * ab.d5
+        } else {
+            0.0
+        };
+        s.m_total = s.m_drag + s.m_abdomen;
+    }
 }

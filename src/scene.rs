@@ -78,14 +78,28 @@ pub enum AbdomenConfig {
     Undulating,
 }
 
-/// How the air acts on the wings (until the blade-element stage lands, a lumped model).
+/// How the air acts on the wings.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum AeroModel {
     /// No air at all: the mechanism alone.
     None,
-    /// A quadratic drag torque on each flapping hinge, `-c θ'|θ'|`, with `c` from the planform.
+    /// A lumped quadratic drag torque on each flapping hinge, `-c θ'|θ'|`, with `c` from the
+    /// planform: the mechanism's test model.
     Quadratic,
+    /// Quasi-steady blade elements (Section III-B): drag and lift on every spanwise strip,
+    /// from its own motion.
+    Blade,
+}
+
+/// Where the blade-element coefficients take their angle of attack from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AoaMode {
+    /// The angle between each strip's actual chord and its incident air.
+    Geometric,
+    /// The paper's constant angle (`aero.paper_aoa_deg`, 70 deg from the flight video).
+    Paper,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -137,6 +151,9 @@ pub struct Band {
     pub mass_g: f64,
     /// Radius of the twisted bundle.
     pub bundle_radius_mm: f64,
+    /// Viscous loss on the crank's rate relative to the fuselage: the rubber's hysteresis
+    /// and the crank-slider's friction, lumped.
+    pub damping_mnm_s_per_rad: f64,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -195,6 +212,9 @@ pub struct Fuselage {
     pub nose_x_mm: f64,
     /// Length of the square carbon rod.
     pub rod_length_mm: f64,
+    /// Centre of mass behind the foremost point (Table III's d_c): the lever of the paper's
+    /// pitching moment, Eq. (22).
+    pub dc_mm: f64,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -205,6 +225,18 @@ pub struct Aero {
     pub nu_m2_s: f64,
     /// Normal-force coefficient of the flat wing in the quadratic model.
     pub drag_cd: f64,
+    /// Blade elements: spanwise strips per wing.
+    pub strips: usize,
+    /// Blade elements: angle of attack from the geometry or held at the paper's value.
+    pub aoa: AoaMode,
+    pub paper_aoa_deg: f64,
+    /// Reference speed of Re = cbar U_ref / nu. Absent: U_ref = f l from the running stroke
+    /// (Eq. 17), the distance the point at R2 travels per cycle times the frequency.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub u_ref_m_s: Option<f64>,
+    /// Uniform wind in the world frame.
+    #[serde(default)]
+    pub wind_m_s: [f64; 3],
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -234,6 +266,10 @@ pub struct Scene {
     pub name: String,
     #[serde(default)]
     pub description: String,
+    /// The scene this one's lift is compared with (`lift_gain_pct`), relative to the file
+    /// that names it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub baseline: Option<String>,
     pub thorax: Thorax,
     pub crank: Crank,
     pub band: Band,
@@ -260,6 +296,24 @@ struct Origin {
 
 impl LoadedScene {
     /// An error about `key`, located where the value was written.
+    /// The file a key's value came from.
+    pub fn origin_file(&self, key: &str) -> &Path {
+        self.origins
+            .get(key)
+            .map(|o| o.file.as_path())
+            .unwrap_or(&self.file)
+    }
+
+    /// The baseline scene's path, resolved against the file that names it.
+    pub fn baseline(&self) -> Option<PathBuf> {
+        let b = self.scene.baseline.as_ref()?;
+        let dir = self
+            .origin_file("baseline")
+            .parent()
+            .unwrap_or(Path::new(""));
+        Some(dir.join(b))
+    }
+
     pub fn error(&self, key: &str, reason: impl Into<String>) -> SceneError {
         let origin = self.origins.get(key);
         SceneError::Key {
@@ -722,6 +776,52 @@ fn validate(s: &LoadedScene) -> Result<(), SceneError> {
         }
     }
     band_curve(s)?;
+    aero(s)?;
+    Ok(())
+}
+
+/// The aerodynamics stage's values, the band's loss and the baseline.
+fn aero(s: &LoadedScene) -> Result<(), SceneError> {
+    if let Some(b) = s.baseline() {
+        if !b.is_file() {
+            return Err(s.error(
+                "baseline",
+                format!("baseline scene `{}` does not exist", b.display()),
+            ));
+        }
+    }
+    let c = s.scene.band.damping_mnm_s_per_rad;
+    finite(s, "band.damping_mnm_s_per_rad", c)?;
+    if c < 0.0 {
+        return Err(s.error(
+            "band.damping_mnm_s_per_rad",
+            format!("must not be negative, got {c}"),
+        ));
+    }
+    let a = &s.scene.aero;
+    if !(1..=1000).contains(&a.strips) {
+        return Err(s.error(
+            "aero.strips",
+            format!("must be 1 to 1000, got {}", a.strips),
+        ));
+    }
+    finite(s, "aero.paper_aoa_deg", a.paper_aoa_deg)?;
+    if !(0.0..=90.0).contains(&a.paper_aoa_deg) {
+        return Err(s.error(
+            "aero.paper_aoa_deg",
+            format!("must lie in [0, 90] deg, got {}", a.paper_aoa_deg),
+        ));
+    }
+    if let Some(u) = a.u_ref_m_s {
+        finite(s, "aero.u_ref_m_s", u)?;
+        if u <= 0.0 {
+            return Err(s.error("aero.u_ref_m_s", format!("must be positive, got {u}")));
+        }
+    }
+    for v in a.wind_m_s {
+        finite(s, "aero.wind_m_s", v)?;
+    }
+    finite(s, "fuselage.dc_mm", s.scene.fuselage.dc_mm)?;
     Ok(())
 }
 

@@ -5,7 +5,7 @@ use crate::model::Model;
 use crate::probe::{self, Sample};
 use crate::rapier::prelude::*;
 use crate::world::World;
-use crate::{aero, band};
+use crate::{aero, band, metrics};
 
 /// Why a run stopped early.
 #[derive(Debug, thiserror::Error)]
@@ -25,9 +25,10 @@ pub struct Simulation<'m> {
     crank_turned: f64,
     crank_wrapped: f64,
     band_work: f64,
-    drag_work: f64,
+    loss_work: f64,
+    aero_work: f64,
     band_torque: f64,
-    drag_torque: [f64; 2],
+    pub aero: aero::Stage,
     theta_a: [f64; 2],
     /// Mean theta_A at the last two steps, to find its turning points at full step resolution.
     stroke_history: [(f64, f64); 2],
@@ -48,9 +49,10 @@ impl<'m> Simulation<'m> {
             crank_turned: 0.0,
             crank_wrapped,
             band_work: 0.0,
-            drag_work: 0.0,
+            loss_work: 0.0,
+            aero_work: 0.0,
             band_torque: 0.0,
-            drag_torque: [0.0; 2],
+            aero: aero::Stage::new(model),
             theta_a: [0.0; 2],
             stroke_history: [(0.0, 0.0); 2],
             extrema: Vec::new(),
@@ -69,29 +71,35 @@ impl<'m> Simulation<'m> {
             w.physics.bodies[*h].reset_forces(false);
             w.physics.bodies[*h].reset_torques(false);
         }
-        // Band: the torque for the turns left, on the crank and back on the tail hook.
+        // Band: the torque for the turns left, less its viscous loss, on the crank and back on
+        // the tail hook.
         let turns_left = band::turns_left(&m.band, self.crank_turned);
         self.band_torque = band::torque(&m.band, turns_left);
         let axis = *w.physics.bodies[w.fuselage].rotation() * Vector::X;
-        w.physics.bodies[w.crank].add_torque(axis * self.band_torque, true);
-        w.physics.bodies[w.fuselage].add_torque(-axis * self.band_torque, true);
-        // Aerodynamics.
-        self.drag_torque = aero::apply(m, w);
+        let crank_rate =
+            (w.physics.bodies[w.crank].angvel() - w.physics.bodies[w.fuselage].angvel()).dot(axis);
+        let loss_torque = -m.band.damping * crank_rate;
+        let tau = axis * (self.band_torque + loss_torque);
+        w.physics.bodies[w.crank].add_torque(tau, true);
+        w.physics.bodies[w.fuselage].add_torque(-tau, true);
+        // Aerodynamics; the wrench it put on each wing, for its work over the step.
+        self.aero.apply(m, w);
+        let before = w.sides.map(|s| {
+            let rb = &w.physics.bodies[s.wing];
+            (rb.user_force(), rb.user_torque(), rb.linvel(), rb.angvel())
+        });
         // Loop-closing hinges: their springs as explicit torque pairs.
         for h in &w.hinges {
             h.apply_explicit(&mut w.physics.bodies);
         }
         // Rapier, with the step shortened while the crank whips through a dead centre.
-        let crank_rate = (w.physics.bodies[w.crank].angvel()
-            - w.physics.bodies[w.fuselage].angvel())
-        .dot(axis)
-        .abs();
-        let dt = (m.sim.max_crank_step / crank_rate.max(1e-12)).clamp(m.sim.dt * 1e-3, m.sim.dt);
+        let dt =
+            (m.sim.max_crank_step / crank_rate.abs().max(1e-12)).clamp(m.sim.dt * 1e-3, m.sim.dt);
         w.physics.integration_parameters.dt = dt;
         w.physics.step();
         self.t += dt;
         self.steps += 1;
-        // Probes that integrate over the step: crank angle, band and drag work.
+        // Probes that integrate over the step: crank angle, band and air work.
         let wrapped = probe::crank_angle_wrapped(w);
         let mut dphi = wrapped - self.crank_wrapped;
         if dphi > std::f64::consts::PI {
@@ -102,19 +110,27 @@ impl<'m> Simulation<'m> {
         self.crank_wrapped = wrapped;
         self.crank_turned += dphi;
         self.band_work += self.band_torque * dphi;
+        self.loss_work += loss_torque * dphi;
+        for (side, (f, tau, v0, w0)) in w.sides.iter().zip(before) {
+            // The wrench is constant over the step: its work uses the mean velocity.
+            let rb = &w.physics.bodies[side.wing];
+            self.aero_work += 0.5 * dt * (f.dot(v0 + rb.linvel()) + tau.dot(w0 + rb.angvel()));
+        }
+        let mean_before = 0.5 * (self.theta_a[0] + self.theta_a[1]);
         for (i, side) in w.sides.iter().enumerate() {
-            let a = w.hinge_deflection("A", side.wing_base);
-            self.drag_work += self.drag_torque[i] * (a - self.theta_a[i]);
-            self.theta_a[i] = a;
+            self.theta_a[i] = w.hinge_deflection("A", side.wing_base);
         }
         // The strokes' turning points are sharp where the crank whips through a dead centre,
         // so they are found here, at every step, rather than in the decimated samples.
         let now = (self.t, 0.5 * (self.theta_a[0] + self.theta_a[1]));
         let [(_, a0), (t1, a1)] = self.stroke_history;
-        if let Some(is_max) = crate::metrics::turning_point(a0, a1, now.1) {
+        let turning = metrics::turning_point(a0, a1, now.1);
+        if let Some(is_max) = turning {
             self.extrema.push((t1, a1, is_max));
         }
         self.stroke_history = [(t1, a1), now];
+        self.aero
+            .track(m, self.t, now.1 - mean_before, turning == Some(true));
         self.watch()
     }
 
@@ -194,11 +210,12 @@ impl<'m> Simulation<'m> {
             turns_left: band::turns_left(&self.model.band, self.crank_turned),
             band_torque: self.band_torque,
             band_work: self.band_work,
-            drag_work: self.drag_work,
-            drag_torque: self.drag_torque,
+            aero_work: self.aero_work,
+            loss_work: self.loss_work,
             ..Default::default()
         };
         probe::read(self.model, &self.world, &mut s);
+        probe::read_aero(self.model, &self.world, &self.aero, &mut s);
         s
     }
 }
@@ -225,6 +242,7 @@ pub fn run(model: &Model) -> Result<Run, (Run, SimError)> {
     while sim.t < end - 0.5 * model.sim.dt {
         if let Err(e) = sim.step() {
             samples.push(sim.sample());
+            probe::finish(model, &mut samples);
             return Err((
                 Run {
                     samples,
@@ -239,6 +257,7 @@ pub fn run(model: &Model) -> Result<Run, (Run, SimError)> {
             next += every;
         }
     }
+    probe::finish(model, &mut samples);
     Ok(Run {
         samples,
         extrema: sim.extrema,

@@ -95,24 +95,38 @@ fn static_deflection_is_torque_over_k() {
     }
 }
 
-/// With the lumped drag on and no other loss, the band's work goes into kinetic, gravitational
-/// and spring energy and the air: the balance closes within 1 % of the band's work over 1 s.
+/// The band's work goes into kinetic, gravitational and spring energy, the air and the
+/// band's own loss: the balance closes within 1 % of the band's work over 1 s, with the lumped
+/// drag on a rigid wing and with the blade elements on the feathering wing.
 #[test]
 fn band_work_balances_energy_and_dissipation() {
-    let m = model(BENCH, &["wing.feathering=false", "sim.duration_s=1.0"]);
-    let r = run(&m);
-    let (a, b) = (r.samples[0], *r.samples.last().unwrap());
-    let stored = b.mechanical_energy() - a.mechanical_energy();
-    let error = stored - b.band_work - b.drag_work;
-    assert!(b.band_work > 0.1, "band work {}", b.band_work);
-    assert!(
-        error.abs() < 0.01 * b.band_work,
-        "band work {:.5} J, drag work {:.5} J, stored {:.5} J: imbalance {:.3} %",
-        b.band_work,
-        b.drag_work,
-        stored,
-        100.0 * error / b.band_work
-    );
+    for sets in [
+        &["aero.model=quadratic", "wing.feathering=false"][..],
+        &["aero.model=blade"][..],
+    ] {
+        let mut sets = sets.to_vec();
+        sets.push("sim.duration_s=1.0");
+        let m = model(BENCH, &sets);
+        let r = run(&m);
+        let (a, b) = (r.samples[0], *r.samples.last().unwrap());
+        let stored = b.mechanical_energy() - a.mechanical_energy();
+        let error = stored - b.band_work - b.aero_work - b.loss_work;
+        println!(
+            "{sets:?}: band work {:.5} J, air {:.5} J, band loss {:.5} J, stored {:.5} J: imbalance {:.3} %",
+            b.band_work,
+            b.aero_work,
+            b.loss_work,
+            stored,
+            100.0 * error / b.band_work
+        );
+        assert!(b.band_work > 0.1, "band work {}", b.band_work);
+        assert!(b.aero_work < 0.0 && b.loss_work < 0.0);
+        assert!(
+            error.abs() < 0.01 * b.band_work,
+            "{sets:?}: imbalance {:.3} %",
+            100.0 * error / b.band_work
+        );
+    }
 }
 
 /// Mirror-symmetric robot, symmetric motion; the closures stay closed.

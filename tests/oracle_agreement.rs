@@ -10,7 +10,12 @@ use std::path::Path;
 
 #[test]
 fn rapier_agrees_with_the_oracle() {
-    let sets = ["wing.feathering=false", "sim.duration_s=2.0"];
+    let sets = [
+        "aero.model=quadratic",
+        "band.damping_mnm_s_per_rad=0",
+        "wing.feathering=false",
+        "sim.duration_s=2.0",
+    ];
     let m = model("scenes/bench-undulating.toml", &sets);
     let r = run(&m);
     let ours = brb::metrics::bench(&m, &r, 1.0, 0.0);

@@ -1,0 +1,210 @@
+//! The aerodynamics stage on its own (analytic strips, directions, coefficients) and in the
+//! bench runs (left-right symmetry, convergence in the number of strips).
+
+mod common;
+
+use brb::aero::{strip_force, Coefficients, StripFrame};
+use brb::rapier::prelude::*;
+use common::{model, run};
+
+const BENCH: &str = "scenes/bench-undulating.toml";
+const RHO: f64 = 1.225;
+
+/// A horizontal strip along +y (the left wing at rest), chord towards -x, normal up.
+fn flat() -> StripFrame {
+    StripFrame {
+        span: Vector::Y,
+        chord: -Vector::X,
+        normal: Vector::Z,
+    }
+}
+
+/// The strip pitched by `beta` about the span: the trailing edge rises for beta > 0.
+fn pitched(beta: f64) -> StripFrame {
+    let q = Rotation::from_axis_angle(Vector::Y, beta);
+    StripFrame {
+        span: Vector::Y,
+        chord: q * -Vector::X,
+        normal: q * Vector::Z,
+    }
+}
+
+/// Lee et al.'s laws, evaluated independently (Python, double precision) at three Re.
+#[test]
+fn coefficients_follow_the_papers_laws() {
+    for (re, a_d, c_d0, a_l) in [
+        (1e3, 1.627_568_869, 0.084_500_924, 1.762_531_951),
+        (1e4, 1.768_062_757, 0.040_212_156, 1.890_230_186),
+        (1e5, 1.828_132_730, 0.032_586_212, 1.937_783_950),
+    ] {
+        let c = Coefficients::at(re);
+        assert!((c.a_d - a_d).abs() < 1e-8, "A_D({re}) = {}", c.a_d);
+        assert!((c.c_d0 - c_d0).abs() < 1e-8, "C_D0({re}) = {}", c.c_d0);
+        assert!((c.a_l - a_l).abs() < 1e-8, "A_L({re}) = {}", c.a_l);
+        // Eqs. (19)-(20) at 70 deg.
+        let a = 70f64.to_radians();
+        assert!((c.drag(a) - (c.c_d0 + c.a_d * (1.0 - (2.0 * a).cos()))).abs() < 1e-12);
+        assert!((c.lift(a) - c.a_l * (2.0 * a).sin()).abs() < 1e-12);
+    }
+}
+
+/// A rigid flat wing turning at constant rate about the flapping axis, the angle of attack
+/// held (the paper's mode): each strip's drag is 1/2 rho C_D c (r w)^2 dr (Eq. 14), and with 80
+/// strips the sums reach the planform integrals 1/2 rho C_D w^2 int c r^2 dr (force) and
+/// int c r^3 dr (moment, Eq. 16) within 0.1 %.
+#[test]
+fn rotating_flat_wing_matches_the_analytic_integral() {
+    let coeffs = Coefficients::at(1e4);
+    let alpha = 70f64.to_radians();
+    let omega = 40.0;
+    let q = 0.5 * RHO * coeffs.drag(alpha) * omega * omega;
+    for n in [20, 80] {
+        let m = model(BENCH, &[&format!("aero.strips={n}")]);
+        let w = &m.wing;
+        let (mut force, mut moment) = (0.0, 0.0);
+        for s in &m.aero.strips {
+            // The point at r on the span moves down at r w: the air comes up at it.
+            let air = Vector::Z * (s.r * omega);
+            let sf = strip_force(air, &flat(), s.chord * s.dr, RHO, &coeffs, Some(alpha));
+            let analytic = q * s.chord * s.r * s.r * s.dr;
+            assert!((sf.drag.length() / analytic - 1.0).abs() < 1e-12);
+            assert!(sf.drag.z > 0.0, "drag must push up on a wing moving down");
+            force += sf.drag.length();
+            moment += sf.drag.length() * s.r;
+        }
+        let fine = 200_000;
+        let dr = w.l6 / fine as f64;
+        let (mut i2, mut i3) = (0.0, 0.0);
+        for k in 0..fine {
+            let r = (k as f64 + 0.5) * dr;
+            i2 += w.chord(r) * r * r * dr;
+            i3 += w.chord(r) * r * r * r * dr;
+        }
+        let (df, dm) = (force / (q * i2) - 1.0, moment / (q * i3) - 1.0);
+        println!(
+            "{n} strips: drag {:+.4} %, moment {:+.4} % from the integrals",
+            100.0 * df,
+            100.0 * dm
+        );
+        if n == 80 {
+            assert!(df.abs() < 1e-3 && dm.abs() < 1e-3);
+        }
+    }
+}
+
+/// Air along the chord: no lift and no normal force; only the zero-lift drag C_D0 along it.
+#[test]
+fn air_along_the_chord_gives_no_lift() {
+    let c = Coefficients::at(1e4);
+    let f = strip_force(Vector::X * -3.0, &flat(), 1e-3, RHO, &c, None);
+    assert!(f.alpha.abs() < 1e-12);
+    assert!(f.lift.length() < 1e-15, "lift {:?}", f.lift);
+    assert!(f.drag.z.abs() < 1e-15 && f.drag.y.abs() < 1e-15);
+    let expect = 0.5 * RHO * 9.0 * 1e-3 * c.c_d0;
+    assert!((f.drag.length() - expect).abs() < 1e-12 * expect.max(1.0));
+    assert!(f.drag.x < 0.0, "drag goes with the air");
+}
+
+/// Spanwise air does not load a strip.
+#[test]
+fn spanwise_air_is_removed() {
+    let c = Coefficients::at(1e4);
+    let f = strip_force(Vector::Y * 5.0, &flat(), 1e-3, RHO, &c, None);
+    assert_eq!(f.drag.length() + f.lift.length(), 0.0);
+    let g = strip_force(Vector::new(0.0, 5.0, 2.0), &flat(), 1e-3, RHO, &c, None);
+    let h = strip_force(Vector::new(0.0, 0.0, 2.0), &flat(), 1e-3, RHO, &c, None);
+    assert!((g.drag - h.drag).length() < 1e-15);
+}
+
+/// Downstroke and upstroke on a wing whose trailing edge lags by 20 deg: the angle of attack
+/// is 70 deg, drag opposes the motion, lift points forward (to the leading edge), and the
+/// resultant pushes the membrane away from the side the air comes from.
+#[test]
+fn directions_on_up_and_downstroke_and_a_pitched_chord() {
+    let c = Coefficients::at(1e4);
+    let beta = 20f64.to_radians();
+    // Downstroke: the wing moves down, the air comes from below, the trailing edge lags up.
+    let down = strip_force(Vector::Z * 4.0, &pitched(beta), 1e-3, RHO, &c, None);
+    // Upstroke: the wing moves up, the trailing edge lags down.
+    let up = strip_force(Vector::Z * -4.0, &pitched(-beta), 1e-3, RHO, &c, None);
+    for (f, sign, frame) in [(down, 1.0, pitched(beta)), (up, -1.0, pitched(-beta))] {
+        assert!(
+            (f.alpha.to_degrees() - 70.0).abs() < 1e-9,
+            "alpha {}",
+            f.alpha.to_degrees()
+        );
+        assert!(f.drag.z * sign > 0.0, "drag along the air");
+        assert!(f.drag.x.abs() < 1e-15);
+        assert!(
+            f.lift.x > 0.0,
+            "lift to the leading edge (forward): {:?}",
+            f.lift
+        );
+        assert!(
+            f.lift.dot(f.drag).abs() < 1e-15,
+            "lift perpendicular to drag"
+        );
+        let total = f.drag + f.lift;
+        assert!(
+            total.dot(frame.normal) * sign > 0.0,
+            "pushes away from the air's side"
+        );
+        // Magnitudes: Eqs. (14)-(15) at 70 deg.
+        let q = 0.5 * RHO * 16.0 * 1e-3;
+        let a = 70f64.to_radians();
+        assert!((f.drag.length() - q * c.drag(a)).abs() < 1e-12);
+        assert!((f.lift.length() - q * c.lift(a)).abs() < 1e-12);
+    }
+    // The paper's mode holds the coefficients at 70 deg whatever the pitch.
+    let flat_down = strip_force(
+        Vector::Z * 4.0,
+        &flat(),
+        1e-3,
+        RHO,
+        &c,
+        Some(70f64.to_radians()),
+    );
+    assert!((flat_down.drag.length() - down.drag.length()).abs() < 1e-12);
+    assert!(
+        flat_down.alpha.to_degrees() > 89.999,
+        "the geometry still reports 90 deg"
+    );
+}
+
+/// Mirror-symmetric robot: left and right wings lift the same within 0.1 %.
+#[test]
+fn left_and_right_lift_agree() {
+    let m = model(BENCH, &["sim.duration_s=0.5"]);
+    let r = run(&m);
+    let metrics = brb::metrics::bench(&m, &r, 0.4, 0.0);
+    println!(
+        "lift {:.5} N, left/right - 1 = {:+.2e} %",
+        metrics.mean_lift_n, metrics.lift_asymmetry_pct
+    );
+    assert!(metrics.mean_lift_n > 0.0);
+    assert!(metrics.lift_asymmetry_pct.abs() < 0.1);
+}
+
+/// 20 strips against 80: mean lift within 1 %, frequency within 0.5 %.
+#[test]
+fn twenty_strips_are_converged() {
+    let lift = |n: usize| {
+        let m = model(BENCH, &["sim.duration_s=0.6", &format!("aero.strips={n}")]);
+        let r = run(&m);
+        brb::metrics::bench(&m, &r, 0.4, 0.0)
+    };
+    let (a, b) = (lift(20), lift(80));
+    let dl = a.mean_lift_n / b.mean_lift_n - 1.0;
+    let df = a.flap_frequency_hz / b.flap_frequency_hz - 1.0;
+    println!(
+        "20 strips: {:.5} N, {:.4} Hz; 80 strips: {:.5} N, {:.4} Hz ({:+.3} %, {:+.3} %)",
+        a.mean_lift_n,
+        a.flap_frequency_hz,
+        b.mean_lift_n,
+        b.flap_frequency_hz,
+        100.0 * dl,
+        100.0 * df
+    );
+    assert!(dl.abs() < 0.01);
+    assert!(df.abs() < 0.005);
+}
