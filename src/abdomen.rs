@@ -59,7 +59,7 @@ pub fn build(
                 slider,
                 base.transform_point(d),
                 basis,
-                [false, false, true],
+                JointAxesMask::LIN_Z,
             );
             Some(body)
         }

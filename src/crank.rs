@@ -29,13 +29,13 @@ pub fn pin(c: &CrankModel, phi: f64) -> Vector {
     centre(c) + Vector::new(0.0, -c.l5 * phi.sin(), c.l5 * phi.cos())
 }
 
-/// Inserts crank and rod; returns their handles. The rod's far end closes on the slider at D.
+/// Inserts crank and rod; returns their handles. The rod's far end D joins the slider
+/// (`thorax::build_slider`).
 pub fn build(
     m: &Model,
     cfg: &Configuration,
     base: Pose,
     fuselage: RigidBodyHandle,
-    slider: RigidBodyHandle,
     b: &mut Builder,
 ) -> (RigidBodyHandle, RigidBodyHandle) {
     let c = &m.crank;
@@ -82,16 +82,6 @@ pub fn build(
         x_axis,
         0.0,
         0.0,
-    );
-
-    let d = Vector::new(0.0, 0.0, cfg.x);
-    b.close(
-        "rod_slider",
-        rod,
-        slider,
-        base.transform_point(d),
-        base.rotation,
-        [false, true, true],
     );
     (crank, rod)
 }

@@ -6,7 +6,9 @@
 //! nowhere else.
 
 use crate::rapier::prelude::{Matrix, Vector};
-use crate::scene::{AbdomenConfig, AeroModel, AoaMode, LoadedScene, Scene, SceneError};
+use crate::scene::{
+    AbdomenConfig, AeroModel, AoaMode, LoadedScene, Scene, SceneError, SliderLayout,
+};
 use crate::thorax;
 
 const MM: f64 = 1e-3;
@@ -219,6 +221,7 @@ pub struct SimParams {
     pub sample_every: usize,
     pub max_loop_drift: f64,
     pub max_crank_step: f64,
+    pub slider_layout: SliderLayout,
 }
 
 /// The compiled model.
@@ -323,6 +326,7 @@ impl Model {
             sample_every,
             max_loop_drift: sim_s.max_loop_drift_mm * MM,
             max_crank_step: sim_s.max_crank_step_deg.to_radians(),
+            slider_layout: sim_s.slider_layout,
         };
         Ok(Model {
             name: s.name.clone(),

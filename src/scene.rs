@@ -92,6 +92,18 @@ pub enum AeroModel {
     Blade,
 }
 
+/// Where the multibody tree is cut to close the crank-slider loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SliderLayout {
+    /// The slider on a prismatic tree joint, the rod closed on it by an impulse joint at D.
+    Guide,
+    /// The slider hangs from the rod (a tree hinge at D) and an impulse joint keeps it on its
+    /// guide: the crank's dead centres then lie inside the tree, where reduced coordinates
+    /// handle them exactly, and the closure's rows stay well conditioned.
+    Rod,
+}
+
 /// Where the blade-element coefficients take their angle of attack from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -257,6 +269,8 @@ pub struct Sim {
     /// Largest crank rotation in one step: near the crank's dead centres the light crank
     /// whips round, and the step shrinks so that it turns at most this much.
     pub max_crank_step_deg: f64,
+    /// Where the tree is cut to close the crank-slider loop.
+    pub slider_layout: SliderLayout,
 }
 
 /// A whole scene, every value present, units as written.

@@ -56,14 +56,17 @@ pub fn hinge_deflections(theta_a: f64, l1: f64, l2: f64, l3: f64, d1: f64) -> Op
 
 use crate::model::{box_inertia, Model};
 use crate::rapier::prelude::*;
+use crate::scene::SliderLayout;
 use crate::world::{Builder, Configuration};
 
-/// Inserts the thoracic base plate, rigid with the slider D, on its prismatic guide.
+/// Inserts the thoracic base plate, rigid with the slider D, on its vertical guide and driven
+/// by the rod at D; `sim.slider_layout` says which of the two is the tree joint.
 pub fn build_slider(
     m: &Model,
     cfg: &Configuration,
     base: Pose,
     fuselage: RigidBodyHandle,
+    rod: RigidBodyHandle,
     b: &mut Builder,
 ) -> RigidBodyHandle {
     let t = &m.thorax;
@@ -75,12 +78,41 @@ pub fn build_slider(
     );
     let d = Vector::new(0.0, 0.0, cfg.x);
     let slider = b.body(base * Pose::from_translation(d), mp);
-    b.slide(
-        fuselage,
-        slider,
-        base.transform_point(d),
-        base.rotation * Vector::Z,
-    );
+    let at = base.transform_point(d);
+    match m.sim.slider_layout {
+        SliderLayout::Guide => {
+            b.slide(fuselage, slider, at, base.rotation * Vector::Z);
+            b.close(
+                "rod_slider",
+                rod,
+                slider,
+                at,
+                base.rotation,
+                JointAxesMask::LIN_Y | JointAxesMask::LIN_Z,
+            );
+        }
+        SliderLayout::Rod => {
+            b.hinge(
+                "rod_slider",
+                rod,
+                slider,
+                at,
+                base.rotation * Vector::X,
+                0.0,
+                0.0,
+            );
+            // The rod and the tree keep D in the symmetry plane; the guide adds the lateral
+            // position and the slider's roll.
+            b.close(
+                "guide",
+                fuselage,
+                slider,
+                at,
+                base.rotation,
+                JointAxesMask::LIN_Y | JointAxesMask::ANG_X,
+            );
+        }
+    }
     slider
 }
 
@@ -153,7 +185,7 @@ pub fn build_side(
         slider,
         base.transform_point(c),
         base.rotation,
-        [false, true, true],
+        JointAxesMask::LIN_Y | JointAxesMask::LIN_Z,
     );
     b.closure_spring("C", slider, wall, world_axis, t.k);
     (wing_base, wall)

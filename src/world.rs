@@ -309,8 +309,8 @@ impl<'a> Builder<'a> {
         h
     }
 
-    /// A loop-closing impulse joint locking the translations `locked` (x, y, z of the frame
-    /// with rotation `basis`) between `body1` and `body2` at `anchor`.
+    /// A loop-closing impulse joint locking the axes `mask` (of the frame with rotation
+    /// `basis`) between `body1` and `body2` at `anchor`.
     pub fn close(
         &mut self,
         name: &'static str,
@@ -318,22 +318,15 @@ impl<'a> Builder<'a> {
         body2: RigidBodyHandle,
         anchor: Vector,
         basis: Rotation,
-        locked: [bool; 3],
+        mask: JointAxesMask,
     ) {
         let (f1, f2) = self.frames(body1, body2, anchor, basis);
-        let mut mask = JointAxesMask::empty();
-        for (i, bit) in [
+        let locked = [
             JointAxesMask::LIN_X,
             JointAxesMask::LIN_Y,
             JointAxesMask::LIN_Z,
         ]
-        .into_iter()
-        .enumerate()
-        {
-            if locked[i] {
-                mask |= bit;
-            }
-        }
+        .map(|axis| mask.contains(axis));
         let joint = GenericJointBuilder::new(mask)
             .local_frame1(f1)
             .local_frame2(f2)
@@ -399,7 +392,8 @@ impl World {
 
         let mut b = Builder::new(&mut physics);
         let fuselage = fuselage::build(model, base, &mut b);
-        let slider = thorax::build_slider(model, &cfg, base, fuselage, &mut b);
+        let (crank, rod) = crank::build(model, &cfg, base, fuselage, &mut b);
+        let slider = thorax::build_slider(model, &cfg, base, fuselage, rod, &mut b);
         let sides = [1.0, -1.0].map(|sign| {
             let (wing_base, wall) =
                 thorax::build_side(model, &cfg, base, sign, fuselage, slider, &mut b);
@@ -411,7 +405,6 @@ impl World {
                 wing,
             }
         });
-        let (crank, rod) = crank::build(model, &cfg, base, fuselage, slider, &mut b);
         let abdomen = abdomen::build(model, &cfg, base, fuselage, slider, &mut b);
 
         let (bodies, hinges, closures) = b.finish();
