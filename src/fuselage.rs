@@ -1,5 +1,6 @@
 //! The fuselage: the square carbon rod with the thorax post, the abdomen post, the tail hook,
-//! the rubber band's anchor and the motion-capture markers. The multibody's root.
+//! the motion-capture markers and the rubber band's mass. The multibody's root: fixed to the
+//! world on the bench, a free body in flight.
 
 use crate::model::{box_inertia, Model};
 use crate::rapier::prelude::*;
@@ -8,24 +9,33 @@ use crate::world::Builder;
 /// Cross-section of the square carbon rod (estimated: a 3 mm square tube).
 const ROD_SIDE: f64 = 3e-3;
 
-/// Inserts the fuselage at `base`: fixed to the world on the bench, free in flight.
-pub fn build(m: &Model, base: Pose, b: &mut Builder) -> RigidBodyHandle {
+/// The fuselage's mass properties in the body frame: the rod's parts and the band, each a
+/// uniform bar along x, about their common centre of mass `fuselage.com_behind_nose_mm`
+/// behind the nose (fitted so the whole robot's centre of mass lies at Table III's d_c).
+pub fn mass_properties(m: &Model) -> MassProperties {
     let f = &m.fuselage;
-    // The rod runs from the nose backwards; its mass stands for all the fuselage's parts.
-    let centre = Vector::new(f.nose_x - f.rod_length / 2.0, 0.0, -m.crank.d2);
-    let inertia = box_inertia(
-        f.mass,
-        Vector::new(f.rod_length, ROD_SIDE, ROD_SIDE),
-        &Matrix::IDENTITY,
-    );
-    let mprops = MassProperties::with_inertia_matrix(centre, f.mass, inertia);
-    let body = if f.clamped {
+    let mass = f.mass + f.band_mass;
+    let centre = Vector::new(f.nose_x - f.com_behind_nose, 0.0, -m.crank.d2);
+    let bar = |mass: f64, length: f64| {
+        box_inertia(
+            mass,
+            Vector::new(length, ROD_SIDE, ROD_SIDE),
+            &Matrix::IDENTITY,
+        )
+    };
+    let inertia = bar(f.mass, f.rod_length) + bar(f.band_mass, f.band_length);
+    MassProperties::with_inertia_matrix(centre, mass, inertia)
+}
+
+/// Inserts the fuselage at `base`.
+pub fn build(m: &Model, base: Pose, b: &mut Builder) -> RigidBodyHandle {
+    let body = if m.fuselage.clamped {
         RigidBodyBuilder::fixed()
     } else {
         RigidBodyBuilder::dynamic()
     }
     .pose(base)
-    .additional_mass_properties(mprops)
+    .additional_mass_properties(mass_properties(m))
     .can_sleep(false)
     .build();
     let h = b.physics.insert_body(body);

@@ -44,6 +44,11 @@ pub struct Metrics {
     /// Geometric angle of attack at R2 as theta_A passes mid-stroke, both ways, both wings.
     pub angle_of_attack_mid_deg: f64,
     pub reynolds: f64,
+    /// Free flight only: the flight's metrics and how it ended.
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub flight: Option<crate::flight::FlightMetrics>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub flight_end: Option<String>,
     pub steps: usize,
     pub sim_time_s: f64,
     pub wall_s: f64,
@@ -145,6 +150,13 @@ pub fn bench(model: &Model, run: &Run, window: f64, wall_s: f64) -> Metrics {
         aero_pitch_amplitude_nm: half_swing(&|s| s.aero_pitch),
         angle_of_attack_mid_deg: aoa_mid(&tail, 0.5 * (up + down)).to_degrees(),
         reynolds: last.reynolds,
+        flight: (!model.fuselage.clamped).then(|| flight_metrics(samples)),
+        flight_end: run.end.as_ref().map(|e| match e {
+            crate::flight::FlightEnd::Ground { t, part } => {
+                format!("{part} touched the floor at {t:.3} s")
+            }
+            crate::flight::FlightEnd::Arena { t } => format!("left the arena at {t:.3} s"),
+        }),
         flap_frequency_hz: (last.crank - first.crank) / std::f64::consts::TAU / span,
         stroke_up_deg: up.to_degrees(),
         stroke_down_deg: down.to_degrees(),
@@ -167,6 +179,20 @@ pub fn bench(model: &Model, run: &Run, window: f64, wall_s: f64) -> Metrics {
         wall_s,
         real_time_factor: last.t / wall_s.max(1e-12),
     }
+}
+
+/// The flight metrics of a simulated flight.
+pub fn flight_metrics(samples: &[Sample]) -> crate::flight::FlightMetrics {
+    let t: Vec<f64> = samples.iter().map(|s| s.t).collect();
+    let pos: Vec<[f64; 3]> = samples.iter().map(|s| s.com).collect();
+    let pitch: Vec<f64> = samples.iter().map(|s| s.rpy[1]).collect();
+    let crank: Vec<f64> = samples.iter().map(|s| s.crank).collect();
+    crate::flight::FlightMetrics::of(&crate::flight::Track {
+        t: &t,
+        pos: &pos,
+        pitch: &pitch,
+        crank: &crank,
+    })
 }
 
 /// Mean angle of attack at R2 where the mean theta_A crosses `mid`, interpolated between

@@ -181,6 +181,22 @@ pub struct FuselageModel {
     pub rod_length: f64,
     /// Table III's d_c: centre of mass behind the nose.
     pub dc: f64,
+    /// The fuselage body's own centre of mass behind the nose, and its mass with the band's.
+    pub com_behind_nose: f64,
+    pub band_mass: f64,
+    pub band_length: f64,
+}
+
+/// Free flight's release and end.
+#[derive(Debug, Clone)]
+pub struct FlightModel {
+    pub release_height: f64,
+    pub release_velocity: Vector,
+    /// Pitch rate as an angular velocity about the body's +y (positive = nose down).
+    pub release_pitch_rate: f64,
+    pub ground_z: f64,
+    pub arena_min: Vector,
+    pub arena_max: Vector,
 }
 
 /// One spanwise blade element: its mid-span radius along the spar, chord and width.
@@ -238,6 +254,7 @@ pub struct Model {
     pub abdomen: AbdomenModel,
     pub fuselage: FuselageModel,
     pub aero: AeroParams,
+    pub flight: FlightModel,
     pub sim: SimParams,
 }
 
@@ -297,6 +314,18 @@ impl Model {
             nose_x: s.fuselage.nose_x_mm * MM,
             rod_length: s.fuselage.rod_length_mm * MM,
             dc: s.fuselage.dc_mm * MM,
+            com_behind_nose: s.fuselage.com_behind_nose_mm * MM,
+            band_mass,
+            band_length: s.fuselage.band_length_mm * MM,
+        };
+        let fl = &s.flight;
+        let flight = FlightModel {
+            release_height: fl.release_height_m,
+            release_velocity: Vector::new(fl.release_speed_m_s, 0.0, fl.release_climb_m_s),
+            release_pitch_rate: fl.release_pitch_rate_deg_s.to_radians(),
+            ground_z: fl.ground_z_m,
+            arena_min: Vector::from_array(fl.arena_min_m),
+            arena_max: Vector::from_array(fl.arena_max_m),
         };
         let int_cr3 = planform_integral(wing.l6, wing.l7, wing.cr, wing.phi, |r, c| c * r.powi(3));
         let aero = AeroParams {
@@ -339,6 +368,7 @@ impl Model {
             abdomen,
             fuselage,
             aero,
+            flight,
             sim,
         })
     }

@@ -54,6 +54,12 @@ pub struct Sample {
     pub m_drag: f64,
     pub m_abdomen: f64,
     pub m_total: f64,
+    /// The robot's centre of mass and its velocity, world frame.
+    pub com: [f64; 3],
+    pub com_vel: [f64; 3],
+    /// The fuselage's roll, pitch and yaw as the motion-capture README defines them
+    /// (Z-Y-X; negative pitch = nose up).
+    pub rpy: [f64; 3],
 }
 
 impl Sample {
@@ -139,6 +145,10 @@ pub fn read(m: &Model, world: &World, sample: &mut Sample) {
         }
         _ => 0.0,
     };
+    let (com, vel) = centre_of_mass_and_velocity(world);
+    sample.com = com.to_array();
+    sample.com_vel = vel.to_array();
+    sample.rpy = crate::flight::rpy(fus.rotation);
     sample.kinetic = kinetic_energy(world);
     sample.gravity_potential = gravity_potential(world, m.sim.gravity);
     sample.loop_drift = world
@@ -150,12 +160,22 @@ pub fn read(m: &Model, world: &World, sample: &mut Sample) {
 
 /// The robot's centre of mass, world frame.
 pub fn centre_of_mass(world: &World) -> Vector {
+    centre_of_mass_and_velocity(world).0
+}
+
+/// The robot's centre of mass and its velocity, world frame.
+pub fn centre_of_mass_and_velocity(world: &World) -> (Vector, Vector) {
     let bodies = world.bodies();
-    let (m, mx) = world.bodies.iter().fold((0.0, Vector::ZERO), |(m, mx), h| {
-        let rb = &bodies[*h];
-        (m + rb.mass(), mx + rb.center_of_mass() * rb.mass())
-    });
-    mx / m
+    let (m, mx, mv) =
+        world
+            .bodies
+            .iter()
+            .fold((0.0, Vector::ZERO, Vector::ZERO), |(m, mx, mv), h| {
+                let rb = &bodies[*h];
+                let k = rb.mass();
+                (m + k, mx + rb.center_of_mass() * k, mv + rb.linvel() * k)
+            });
+    (mx / m, mv / m)
 }
 
 /// Reads the aerodynamics stage's last loads into the sample.

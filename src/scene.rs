@@ -225,8 +225,31 @@ pub struct Fuselage {
     /// Length of the square carbon rod.
     pub rod_length_mm: f64,
     /// Centre of mass behind the foremost point (Table III's d_c): the lever of the paper's
-    /// pitching moment, Eq. (22).
+    /// pitching moment, Eq. (22), and the target of `com_behind_nose_mm`.
     pub dc_mm: f64,
+    /// Centre of mass of the fuselage body (rod, posts, hooks, markers and the band's mass)
+    /// behind the nose.
+    pub com_behind_nose_mm: f64,
+    /// Length of the band between its hooks (its mass is spread along it, for the inertia).
+    pub band_length_mm: f64,
+}
+
+/// Free flight: release and the end of the flight.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Flight {
+    /// Height of the robot's slider point D at release, world z.
+    pub release_height_m: f64,
+    /// Forward (world x) and vertical speed at release.
+    pub release_speed_m_s: f64,
+    pub release_climb_m_s: f64,
+    /// Pitch rate at release, the motion-capture sign (negative = nose going up).
+    pub release_pitch_rate_deg_s: f64,
+    /// The floor: the flight ends at first contact.
+    pub ground_z_m: f64,
+    /// The tracked volume: leaving it also ends the flight.
+    pub arena_min_m: [f64; 3],
+    pub arena_max_m: [f64; 3],
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -291,6 +314,7 @@ pub struct Scene {
     pub abdomen: Abdomen,
     pub fuselage: Fuselage,
     pub aero: Aero,
+    pub flight: Flight,
     pub sim: Sim,
 }
 
@@ -836,6 +860,45 @@ fn aero(s: &LoadedScene) -> Result<(), SceneError> {
         finite(s, "aero.wind_m_s", v)?;
     }
     finite(s, "fuselage.dc_mm", s.scene.fuselage.dc_mm)?;
+    finite(
+        s,
+        "fuselage.com_behind_nose_mm",
+        s.scene.fuselage.com_behind_nose_mm,
+    )?;
+    let band_length = s.scene.fuselage.band_length_mm;
+    finite(s, "fuselage.band_length_mm", band_length)?;
+    if band_length <= 0.0 {
+        return Err(s.error(
+            "fuselage.band_length_mm",
+            format!("must be positive, got {band_length}"),
+        ));
+    }
+    let f = &s.scene.flight;
+    for (key, v) in [
+        ("flight.release_height_m", f.release_height_m),
+        ("flight.release_speed_m_s", f.release_speed_m_s),
+        ("flight.release_climb_m_s", f.release_climb_m_s),
+        (
+            "flight.release_pitch_rate_deg_s",
+            f.release_pitch_rate_deg_s,
+        ),
+        ("flight.ground_z_m", f.ground_z_m),
+    ] {
+        finite(s, key, v)?;
+    }
+    for i in 0..3 {
+        finite(s, "flight.arena_min_m", f.arena_min_m[i])?;
+        finite(s, "flight.arena_max_m", f.arena_max_m[i])?;
+        if f.arena_min_m[i] >= f.arena_max_m[i] {
+            return Err(s.error(
+                "flight.arena_max_m",
+                "must exceed arena_min_m on every axis",
+            ));
+        }
+    }
+    if f.release_height_m <= f.ground_z_m {
+        return Err(s.error("flight.release_height_m", "must be above flight.ground_z_m"));
+    }
     Ok(())
 }
 

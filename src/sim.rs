@@ -5,7 +5,7 @@ use crate::model::Model;
 use crate::probe::{self, Sample};
 use crate::rapier::prelude::*;
 use crate::world::World;
-use crate::{aero, band, metrics};
+use crate::{aero, band, flight, metrics};
 
 /// Why a run stopped early.
 #[derive(Debug, thiserror::Error)]
@@ -34,12 +34,25 @@ pub struct Simulation<'m> {
     stroke_history: [(f64, f64); 2],
     /// Turning points of the mean theta_A: (t, theta_A, is_maximum).
     pub extrema: Vec<(f64, f64, bool)>,
+    /// In free flight: the floor, and why the flight ended once it has.
+    ground: Option<flight::Ground>,
+    pub end: Option<flight::FlightEnd>,
 }
 
 impl<'m> Simulation<'m> {
     pub fn new(model: &'m Model) -> Result<Self, SimError> {
-        let world = World::build(model, Pose::IDENTITY)
+        let free = !model.fuselage.clamped;
+        let base = if free {
+            Pose::from_translation(Vector::new(0.0, 0.0, model.flight.release_height))
+        } else {
+            Pose::IDENTITY
+        };
+        let mut world = World::build(model, base)
             .ok_or(SimError::Assembly(model.crank.start_angle.to_degrees()))?;
+        world.set_rigid_velocity(
+            model.flight.release_velocity,
+            Vector::Y * model.flight.release_pitch_rate,
+        );
         let crank_wrapped = probe::crank_angle_wrapped(&world);
         let mut sim = Simulation {
             model,
@@ -56,6 +69,8 @@ impl<'m> Simulation<'m> {
             theta_a: [0.0; 2],
             stroke_history: [(0.0, 0.0); 2],
             extrema: Vec::new(),
+            ground: free.then(|| flight::Ground::new(model)),
+            end: None,
         };
         let s = sim.sample();
         sim.theta_a = s.theta_a;
@@ -131,7 +146,12 @@ impl<'m> Simulation<'m> {
         self.stroke_history = [(t1, a1), now];
         self.aero
             .track(m, self.t, now.1 - mean_before, turning == Some(true));
-        self.watch()
+        self.watch()?;
+        if let Some(ground) = &self.ground {
+            let com = probe::centre_of_mass(&self.world);
+            self.end = flight::end(m, &self.world, ground, com, self.t);
+        }
+        Ok(())
     }
 
     /// Divergence watch: cheap checks on every step.
@@ -227,6 +247,8 @@ pub struct Run {
     /// Turning points of the mean theta_A at full step resolution: (t, theta_A, is_maximum).
     pub extrema: Vec<(f64, f64, bool)>,
     pub steps: usize,
+    /// How a free flight ended (none on the bench, or if the duration ran out first).
+    pub end: Option<flight::FlightEnd>,
 }
 
 /// Runs a model for its whole duration, sampling at `model.sim.sample_every` largest steps.
@@ -239,7 +261,7 @@ pub fn run(model: &Model) -> Result<Run, (Run, SimError)> {
     samples.push(sim.sample());
     let mut next = every;
     // Stop within half the largest step of the end.
-    while sim.t < end - 0.5 * model.sim.dt {
+    while sim.t < end - 0.5 * model.sim.dt && sim.end.is_none() {
         if let Err(e) = sim.step() {
             samples.push(sim.sample());
             probe::finish(model, &mut samples);
@@ -248,11 +270,12 @@ pub fn run(model: &Model) -> Result<Run, (Run, SimError)> {
                     samples,
                     extrema: sim.extrema,
                     steps: sim.steps,
+                    end: sim.end,
                 },
                 e,
             ));
         }
-        if sim.t >= next - 1e-12 {
+        if sim.t >= next - 1e-12 || sim.end.is_some() {
             samples.push(sim.sample());
             next += every;
         }
@@ -262,5 +285,6 @@ pub fn run(model: &Model) -> Result<Run, (Run, SimError)> {
         samples,
         extrema: sim.extrema,
         steps: sim.steps,
+        end: sim.end,
     })
 }

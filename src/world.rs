@@ -121,6 +121,8 @@ pub struct World {
     pub closures: Vec<Closure>,
     /// Every body, for energy sums.
     pub bodies: Vec<RigidBodyHandle>,
+    /// A joint of the multibody, to reach its generalized velocities.
+    pub root_joint: Option<MultibodyJointHandle>,
 }
 
 /// The mechanism's configuration for one crank angle, from the exact linkage kinematics.
@@ -178,8 +180,15 @@ impl<'a> Builder<'a> {
     }
 
     /// Sets the tree hinges' springs and clears rapier's default joint damping; returns the
-    /// bodies, hinges and closures.
-    pub fn finish(self) -> (Vec<RigidBodyHandle>, Vec<Hinge>, Vec<Closure>) {
+    /// bodies, hinges, closures and a joint of the multibody.
+    pub fn finish(
+        self,
+    ) -> (
+        Vec<RigidBodyHandle>,
+        Vec<Hinge>,
+        Vec<Closure>,
+        Option<MultibodyJointHandle>,
+    ) {
         let physics = self.physics;
         for (h, axis, k, d0) in self.springs {
             if let Some((mb, link)) = physics.multibody_joints.get_mut(h) {
@@ -198,7 +207,7 @@ impl<'a> Builder<'a> {
         {
             mb.damping_mut().fill(0.0);
         }
-        (self.bodies, self.hinges, self.closures)
+        (self.bodies, self.hinges, self.closures, self.last_joint)
     }
 
     pub fn body(&mut self, pose: Pose, mprops: MassProperties) -> RigidBodyHandle {
@@ -407,7 +416,13 @@ impl World {
         });
         let abdomen = abdomen::build(model, &cfg, base, fuselage, slider, &mut b);
 
-        let (bodies, hinges, closures) = b.finish();
+        let (bodies, hinges, closures, root_joint) = b.finish();
+        // Rapier folds the additional mass properties in at the first step; the probes and
+        // the release need them from the start.
+        for h in &bodies {
+            let colliders = &physics.colliders;
+            physics.bodies[*h].recompute_mass_properties_from_colliders(colliders);
+        }
         Some(World {
             physics,
             fuselage,
@@ -419,7 +434,38 @@ impl World {
             hinges,
             closures,
             bodies,
+            root_joint,
         })
+    }
+
+    /// Gives the whole robot the rigid motion of a free fuselage: velocity `v` of the
+    /// fuselage frame's origin and angular velocity `w`, world frame (no-op when clamped).
+    pub fn set_rigid_velocity(&mut self, v: Vector, w: Vector) {
+        if !self.physics.bodies[self.fuselage].is_dynamic() {
+            return;
+        }
+        let Some((mb, _)) = self
+            .root_joint
+            .and_then(|h| self.physics.multibody_joints.get_mut(h))
+        else {
+            return;
+        };
+        // A free root's six coordinates come first: the velocity of the root body's centre of
+        // mass, then its angular velocity, world axes.
+        let root = &self.physics.bodies[self.fuselage];
+        let origin = root.translation();
+        let v_root = v + w.cross(root.center_of_mass() - origin);
+        let mut q = mb.generalized_velocity_mut();
+        for i in 0..3 {
+            q[i] = v_root[i];
+            q[3 + i] = w[i];
+        }
+        for h in &self.bodies {
+            let rb = &mut self.physics.bodies[*h];
+            let lin = v + w.cross(rb.center_of_mass() - origin);
+            rb.set_linvel(lin, true);
+            rb.set_angvel(w, true);
+        }
     }
 
     pub fn bodies(&self) -> &RigidBodySet {

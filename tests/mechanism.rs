@@ -69,7 +69,7 @@ fn static_deflection_is_torque_over_k() {
         } else {
             b.hinge("A", base, plate, Vector::ZERO, Vector::X, k, 0.0);
         }
-        let (_, hinges, _) = b.finish();
+        let (_, hinges, _, _) = b.finish();
         // Damping only to let it settle; it does no work at rest.
         let (mb, _) = physics
             .multibody_joints

@@ -1,0 +1,68 @@
+//! Signal processing shared by simulated and measured flights: zero-phase band-pass
+//! filtering (2nd-order Butterworth sections from the `biquad` crate, run forwards then
+//! backwards as `filtfilt` does) and the frequency of an oscillation from its zero crossings.
+
+use biquad::{Biquad, Coefficients, DirectForm2Transposed, ToHertz, Type, Q_BUTTERWORTH_F64};
+
+/// `x` sampled at `fs` Hz, keeping `lo`..`hi` Hz: a high-pass at `lo` and a low-pass at `hi`,
+/// each forwards and backwards. The mean is removed first so the start-up transient is small.
+/// A band edge at or above Nyquist is skipped.
+pub fn band_pass(x: &[f64], fs: f64, lo: f64, hi: f64) -> Vec<f64> {
+    if x.is_empty() {
+        return Vec::new();
+    }
+    let mean = x.iter().sum::<f64>() / x.len() as f64;
+    let mut y: Vec<f64> = x.iter().map(|v| v - mean).collect();
+    for (kind, f0) in [(Type::HighPass, lo), (Type::LowPass, hi)] {
+        let Ok(c) = Coefficients::<f64>::from_params(kind, fs.hz(), f0.hz(), Q_BUTTERWORTH_F64)
+        else {
+            continue;
+        };
+        for _ in 0..2 {
+            let mut f = DirectForm2Transposed::<f64>::new(c);
+            for v in y.iter_mut() {
+                *v = f.run(*v);
+            }
+            y.reverse();
+        }
+    }
+    y
+}
+
+/// Frequency of an oscillation about zero: half the number of sign changes per second,
+/// between the first and the last crossing. NaN with fewer than three crossings.
+pub fn zero_crossing_frequency(t: &[f64], x: &[f64]) -> f64 {
+    let crossings: Vec<f64> = t
+        .windows(2)
+        .zip(x.windows(2))
+        .filter(|(_, v)| v[0] != 0.0 && v[0].signum() != v[1].signum())
+        .map(|(t, v)| t[0] + (t[1] - t[0]) * v[0] / (v[0] - v[1]))
+        .collect();
+    if crossings.len() < 3 {
+        return f64::NAN;
+    }
+    let span = crossings[crossings.len() - 1] - crossings[0];
+    0.5 * (crossings.len() - 1) as f64 / span
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn band_pass_keeps_the_band_and_removes_the_rest() {
+        let fs = 500.0;
+        let t: Vec<f64> = (0..2500).map(|i| i as f64 / fs).collect();
+        let tau = std::f64::consts::TAU;
+        let rms = |v: &[f64]| (v[500..2000].iter().map(|x| x * x).sum::<f64>() / 1500.0).sqrt();
+        for (f, keep) in [(0.5, false), (8.0, true), (60.0, false)] {
+            let x: Vec<f64> = t.iter().map(|t| (tau * f * t).sin()).collect();
+            let y = band_pass(&x, fs, 4.0, 20.0);
+            let gain = rms(&y) / rms(&x);
+            assert_eq!(gain > 0.7, keep, "{f} Hz: gain {gain}");
+        }
+        let x: Vec<f64> = t.iter().map(|t| (tau * 7.3 * t).sin()).collect();
+        let f = zero_crossing_frequency(&t, &band_pass(&x, fs, 4.0, 20.0));
+        assert!((f - 7.3).abs() < 0.02, "{f}");
+    }
+}
