@@ -66,11 +66,17 @@ pub fn run(model: &Model, out: Option<&Path>) -> Result<RunOutput, CliError> {
         std::fs::create_dir_all(dir)
             .map_err(|e| CliError::Run(format!("{}: cannot create: {e}", dir.display())))?;
         // A run that failed keeps what it has, under a name that says it is partial.
-        let name = if failure.is_some() {
-            format!("{}.partial.csv", model.name)
+        let (name, other) = (
+            format!("{}.partial.csv", model.name),
+            format!("{}.csv", model.name),
+        );
+        let (name, other) = if failure.is_some() {
+            (name, other)
         } else {
-            format!("{}.csv", model.name)
+            (other, name)
         };
+        // An earlier run's file under the other name would pass for this run's.
+        let _ = std::fs::remove_file(dir.join(other));
         let path = dir.join(name);
         output::write_csv(&path, samples)
             .map_err(|e| CliError::Run(format!("{}: {e}", path.display())))?;

@@ -377,11 +377,12 @@ fn parse_layer(
 ) -> Result<Table, SceneError> {
     let spanned = toml::de::DeTable::parse(text).map_err(|e| {
         let (line, col) = e.span().map(|s| line_col(text, s.start)).unwrap_or((1, 1));
+        let here = text.lines().nth(line - 1).unwrap_or("").trim();
         SceneError::Syntax {
             file: file.to_path_buf(),
             line,
             col,
-            reason: e.message().trim().to_string(),
+            reason: format!("{} in `{here}`", e.message().trim()),
         }
     })?;
     collect_origins(spanned.get_ref(), "", text, file, origins);
@@ -563,7 +564,8 @@ fn key_error_with_hint(
     hint: Option<String>,
 ) -> SceneError {
     // The key's own origin, or the nearest table that has one.
-    let mut probe = key.to_string();
+    // `band.torque_curve[1]` was written at `band.torque_curve`.
+    let mut probe = key.split('[').next().unwrap_or(key).to_string();
     let origin = loop {
         if let Some(o) = origins.get(&probe) {
             break Some(o);
@@ -584,7 +586,59 @@ fn key_error_with_hint(
     }
 }
 
+impl LoadedScene {
+    /// An error about a relation between `keys`, located at the one written last: a
+    /// `--set`, else a value in the scene file itself, else the first key.
+    fn error_among(&self, keys: &[&str], reason: impl Into<String>) -> SceneError {
+        let rank = |k: &str| match self.origins.get(k) {
+            Some(o) if o.pos.is_none() => 0,
+            Some(o) if o.file == self.file => 1,
+            _ => 2,
+        };
+        let key = keys
+            .iter()
+            .copied()
+            .min_by_key(|k| rank(k))
+            .unwrap_or("scene");
+        self.error(key, reason)
+    }
+}
+
+/// Longest simulated time a scene may ask for (the band of the bench unwinds in about 8 s).
+pub const MAX_DURATION_S: f64 = 3600.0;
+/// Most samples a run may record (176 bytes each in memory).
+pub const MAX_SAMPLES: f64 = 2e6;
+
+/// A scene name is used for file names under `--out`: no separators, no leading dot.
+fn name_ok(name: &str) -> bool {
+    (1..=100).contains(&name.len())
+        && !name.starts_with('.')
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
+}
+
 /// Physical validation: everything a well-formed file can still get wrong.
+///
+/// Ranges beyond "positive" and "finite" (degrees unless said):
+///
+/// | key | range | why |
+/// |---|---|---|
+/// | `wing.phi_deg` | (0, 90] | Phi = 0 folds the hindwing's edge onto the flapping axis |
+/// | `wing.dihedral_deg` | [-45, 45] | |
+/// | `crank.start_deg` | [-360, 360] | one turn either way |
+/// | `sim.dt_s` | [1e-7, 1e-3] s | |
+/// | `sim.substeps`, `sim.pgs_iterations` | 1 to 64 | |
+/// | `sim.max_crank_step_deg` | (0, 10] | larger steps skip the dead-centre passages |
+/// | `sim.max_loop_drift_mm` | (0, 10] mm | |
+/// | `sim.duration_s` | one step to [`MAX_DURATION_S`] | |
+/// | `sim.duration_s * sim.sample_hz` | at most [`MAX_SAMPLES`] | |
+/// | `wing.l7_mm` | l7 sin(Phi) < l6 | the planform closes inside the span |
+/// | `wing.i_wing_kg_m2` | m1 R_C^2 < I < m1 l6^2 | the upper bound here, the lower in `Model::compile` |
+///
+/// plus the linkage (Eq. 1), the crank-slider (l4 > l5, the slider's travel inside what the
+/// thorax can follow with the wing bases below vertical, |theta_A| < 90 deg), the band curve (from [0, 0], turns rising, torque non-negative and
+/// non-decreasing) and the scene name (letters, digits, `-`, `_`, `.`).
 fn validate(s: &LoadedScene) -> Result<(), SceneError> {
     let sc = &s.scene;
     let positive: [(&str, f64); 32] = [
@@ -655,14 +709,68 @@ fn validate(s: &LoadedScene) -> Result<(), SceneError> {
     ] {
         finite(s, key, v)?;
     }
-    for (key, v, lo, hi) in [
-        ("wing.phi_deg", sc.wing.phi_deg, 0.0, 90.0),
-        ("wing.dihedral_deg", sc.wing.dihedral_deg, -45.0, 45.0),
+    // Angles, in degrees, and the other bounded values: (key, value, low, high, low open).
+    for (key, v, lo, hi, open, unit) in [
+        // Phi = 0 folds the hindwing's edge onto the flapping axis: no planform.
+        ("wing.phi_deg", sc.wing.phi_deg, 0.0, 90.0, true, "deg"),
+        (
+            "wing.dihedral_deg",
+            sc.wing.dihedral_deg,
+            -45.0,
+            45.0,
+            false,
+            "deg",
+        ),
+        // One turn either way from the slider's line.
+        (
+            "crank.start_deg",
+            sc.crank.start_deg,
+            -360.0,
+            360.0,
+            false,
+            "deg",
+        ),
+        // More than a few degrees per step skips the dead-centre passages it exists for.
+        (
+            "sim.max_crank_step_deg",
+            sc.sim.max_crank_step_deg,
+            0.0,
+            10.0,
+            true,
+            "deg",
+        ),
+        (
+            "sim.max_loop_drift_mm",
+            sc.sim.max_loop_drift_mm,
+            0.0,
+            10.0,
+            true,
+            "mm",
+        ),
+        (
+            "sim.duration_s",
+            sc.sim.duration_s,
+            0.0,
+            MAX_DURATION_S,
+            true,
+            "s",
+        ),
     ] {
         finite(s, key, v)?;
-        if !(lo..=hi).contains(&v) {
-            return Err(s.error(key, format!("must lie in [{lo}, {hi}] deg, got {v}")));
+        let below = if open { v <= lo } else { v < lo };
+        if below || v > hi {
+            let l = if open { "(" } else { "[" };
+            return Err(s.error(key, format!("must lie in {l}{lo}, {hi}] {unit}, got {v}")));
         }
+    }
+    if !name_ok(&sc.name) {
+        return Err(s.error(
+            "name",
+            format!(
+                "`{}` cannot name the output files: use 1 to 100 letters, digits, `-`, `_` or `.`, not starting with `.`",
+                sc.name
+            ),
+        ));
     }
     let dt = sc.sim.dt_s;
     if !(1e-7..=1e-3).contains(&dt) {
@@ -678,15 +786,38 @@ fn validate(s: &LoadedScene) -> Result<(), SceneError> {
         return Err(s.error("sim.pgs_iterations", "must be 1 to 64"));
     }
     if sc.sim.duration_s < dt {
-        return Err(s.error("sim.duration_s", "shorter than one step"));
+        return Err(s.error_among(&["sim.duration_s", "sim.dt_s"], "shorter than one step"));
+    }
+    let rows = sc.sim.duration_s * sc.sim.sample_hz;
+    if rows > MAX_SAMPLES {
+        return Err(s.error_among(
+            &["sim.sample_hz", "sim.duration_s"],
+            format!("{} Hz over {} s records {rows:.0} samples, more than {MAX_SAMPLES:.0}: lower sim.sample_hz or sim.duration_s", sc.sim.sample_hz, sc.sim.duration_s),
+        ));
+    }
+    // The wing: a planform that closes inside the span, an inertia a mass within it can have.
+    let w = &sc.wing;
+    let reach = w.l7_mm * w.phi_deg.to_radians().sin();
+    if reach >= w.l6_mm {
+        return Err(s.error_among(
+            &["wing.l7_mm", "wing.phi_deg", "wing.l6_mm"],
+            format!("the hindwing's inner edge reaches {reach:.1} mm along the span (l7 sin Phi), beyond the span l6 = {} mm", w.l6_mm),
+        ));
+    }
+    let i_max = w.m1_g * 1e-3 * (w.l6_mm * 1e-3).powi(2);
+    if w.i_wing_kg_m2 >= i_max {
+        return Err(s.error_among(
+            &["wing.i_wing_kg_m2", "wing.m1_g", "wing.l6_mm"],
+            format!("{:e} kg m^2 is at or above m1 l6^2 = {i_max:e}: the wing's mass would have to lie beyond its tip", w.i_wing_kg_m2),
+        ));
     }
 
     // Eq. (1): the wall must reach from C to B with the wing base horizontal.
     let t = &sc.thorax;
     let horiz = t.l1_mm + t.d1_mm - t.l3_mm;
     if horiz.abs() >= t.l2_mm {
-        return Err(s.error(
-            "thorax.l2_mm",
+        return Err(s.error_among(
+            &["thorax.l2_mm", "thorax.l1_mm", "thorax.l3_mm", "thorax.d1_mm"],
             format!(
                 "the thorax cannot be assembled: |l1 + d1 - l3| = {:.3} mm must be less than l2 = {} mm (Eq. 1, Theta = arccos((l1 + d1 - l3)/l2))",
                 horiz.abs(),
@@ -697,28 +828,49 @@ fn validate(s: &LoadedScene) -> Result<(), SceneError> {
     // The crank-slider: the rod must reach the slider at every crank angle.
     let c = &sc.crank;
     if c.l4_mm <= c.l5_mm {
-        return Err(s.error(
-            "crank.l4_mm",
+        return Err(s.error_among(
+            &["crank.l4_mm", "crank.l5_mm"],
             format!("the rod (l4 = {} mm) must be longer than the crank (l5 = {} mm), or the slider cannot be driven through a full turn", c.l4_mm, c.l5_mm),
         ));
     }
     let travel_lo = c.l4_mm - c.l5_mm - c.d2_mm;
     let travel_hi = c.l4_mm + c.l5_mm - c.d2_mm;
     // The slider's travel must stay inside what the thorax linkage can follow.
-    for x in [travel_lo, travel_hi] {
-        if crate::thorax::theta_a_of_x(
+    let travel_keys = [
+        "crank.d2_mm",
+        "crank.l4_mm",
+        "crank.l5_mm",
+        "thorax.l1_mm",
+        "thorax.l2_mm",
+        "thorax.l3_mm",
+        "thorax.d1_mm",
+    ];
+    // Along the whole travel: the linkage can pass a toggle position inside it.
+    const N: usize = 64;
+    for i in 0..=N {
+        let x = travel_lo + (travel_hi - travel_lo) * i as f64 / N as f64;
+        let theta = crate::thorax::theta_a_of_x(
             x * 1e-3,
             t.l1_mm * 1e-3,
             t.l2_mm * 1e-3,
             t.l3_mm * 1e-3,
             t.d1_mm * 1e-3,
-        )
-        .is_none()
-        {
-            return Err(s.error(
-                "crank.d2_mm",
-                format!("the slider travels to {x:.3} mm, where the thorax linkage cannot close (B cannot reach the wall); shorten the crank or move O"),
-            ));
+        );
+        match theta {
+            None => {
+                return Err(s.error_among(
+                    &travel_keys,
+                    format!("the slider travels to {x:.3} mm, where the thorax linkage cannot close (B cannot reach the wall); shorten the crank or move O"),
+                ))
+            }
+            // Past vertical the two wing bases would cross over the tergum.
+            Some(a) if a.abs() >= std::f64::consts::FRAC_PI_2 => {
+                return Err(s.error_among(
+                    &travel_keys,
+                    format!("the slider travels to {x:.3} mm, where the wing base stands at theta_A = {:.1} deg: it must stay within +/-90 deg over the travel (l4 - l5 - d2 to l4 + l5 - d2); shorten the crank or move O", a.to_degrees()),
+                ))
+            }
+            Some(_) => {}
         }
     }
     band_curve(s)?;
@@ -756,20 +908,26 @@ fn band_curve(s: &LoadedScene) -> Result<(), SceneError> {
                 format!("turns must increase: point {} ({n1}) after {n0}", i + 1),
             ));
         }
+        if t1 < 0.0 {
+            return Err(s.error(
+                key,
+                format!(
+                    "torque must not be negative: {t1} N m at {n1} turns (point {})",
+                    i + 1
+                ),
+            ));
+        }
         if t1 < t0 {
             return Err(s.error(
                 key,
                 format!("torque must not fall as turns are added: {t1} N m at {n1} turns after {t0} N m at {n0}"),
             ));
         }
-        if t1 < 0.0 {
-            return Err(s.error(key, "torque must not be negative"));
-        }
     }
     let last = curve[curve.len() - 1][0];
     if s.scene.band.turns_wound > last {
-        return Err(s.error(
-            "band.turns_wound",
+        return Err(s.error_among(
+            &["band.turns_wound", "band.torque_curve"],
             format!(
                 "{} turns wound but the torque curve stops at {last}",
                 s.scene.band.turns_wound

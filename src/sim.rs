@@ -33,6 +33,8 @@ pub struct Simulation<'m> {
     stroke_history: [(f64, f64); 2],
     /// Turning points of the mean theta_A: (t, theta_A, is_maximum).
     pub extrema: Vec<(f64, f64, bool)>,
+    /// What the divergence watch compares against, fixed at the start.
+    watch: Watch,
 }
 
 impl<'m> Simulation<'m> {
@@ -54,10 +56,12 @@ impl<'m> Simulation<'m> {
             theta_a: [0.0; 2],
             stroke_history: [(0.0, 0.0); 2],
             extrema: Vec::new(),
+            watch: Watch::default(),
         };
         let s = sim.sample();
         sim.theta_a = s.theta_a;
         sim.stroke_history = [(0.0, s.mean_theta_a()); 2];
+        sim.watch = Watch::new(model, sim.energy().iter().sum());
         Ok(sim)
     }
 
@@ -118,7 +122,11 @@ impl<'m> Simulation<'m> {
         self.watch()
     }
 
-    /// Divergence watch: cheap checks on every step.
+    /// Divergence watch, after every step. Non-finite state and the wing-base angles (already
+    /// at hand) are checked every step; loop drift, the other joints and the energy balance
+    /// every [`WATCH_EVERY`] steps, where together they cost about as much as one probe sample
+    /// (well under 1 % of a step). Each error names the time, the quantity and the body or
+    /// joint, and suggests a cause.
     fn watch(&self) -> Result<(), SimError> {
         let bodies = &self.world.physics.bodies;
         for h in &self.world.bodies {
@@ -133,25 +141,201 @@ impl<'m> Simulation<'m> {
                 });
             }
         }
-        // Drift is checked every 16 steps: it grows smoothly when it grows at all.
-        if self.steps % 16 == 0 {
-            for c in &self.world.closures {
-                let d = c.drift(bodies);
-                if d > self.model.sim.max_loop_drift {
-                    return Err(SimError::Diverged {
-                        t: self.t,
-                        what: format!(
-                            "loop closure `{}` drifted {:.3} mm, above sim.max_loop_drift_mm = {:.3}",
-                            c.name,
-                            d * 1e3,
-                            self.model.sim.max_loop_drift * 1e3
-                        ),
-                        hint: "too large a step or too few substeps for the linkage; lower sim.dt_s or raise sim.substeps".into(),
-                    });
+        let w = &self.watch;
+        for (i, side) in SIDES.iter().enumerate() {
+            self.watch_range(
+                || format!("theta_A of the {side} wing base (hinge A)"),
+                self.theta_a[i],
+                w.theta_a,
+                ANGLE_SLACK,
+            )?;
+        }
+        if self.steps % WATCH_EVERY != 0 {
+            return Ok(());
+        }
+        // Drift grows smoothly when it grows at all.
+        for c in &self.world.closures {
+            let d = c.drift(bodies);
+            if d > self.model.sim.max_loop_drift {
+                return Err(SimError::Diverged {
+                    t: self.t,
+                    what: format!(
+                        "loop closure `{}` drifted {:.3} mm, above sim.max_loop_drift_mm = {:.3}",
+                        c.name,
+                        d * 1e3,
+                        self.model.sim.max_loop_drift * 1e3
+                    ),
+                    hint: "too large a step or too few substeps for the linkage; lower sim.dt_s or raise sim.substeps or sim.pgs_iterations".into(),
+                });
+            }
+        }
+        // The other joints of the linkage, against their range over a crank turn.
+        let world = &self.world;
+        for (i, side) in world.sides.iter().enumerate() {
+            let name = SIDES[i];
+            self.watch_range(
+                || format!("theta_B of the {name} thoracic wall (hinge B)"),
+                world.hinge_deflection("B", side.wall),
+                w.theta_b,
+                ANGLE_SLACK,
+            )?;
+            self.watch_range(
+                || format!("theta_C of the {name} thoracic wall (hinge C)"),
+                world.hinge_deflection("C", side.wall),
+                w.theta_c,
+                ANGLE_SLACK,
+            )?;
+        }
+        let fus = bodies[world.fuselage].position();
+        let rise = fus
+            .inverse_transform_point(bodies[world.slider].translation())
+            .z;
+        let travel = w.slider.1 - w.slider.0;
+        if !(rise >= w.slider.0 - SLIDER_SLACK * travel
+            && rise <= w.slider.1 + SLIDER_SLACK * travel)
+        {
+            return Err(SimError::Diverged {
+                t: self.t,
+                what: format!(
+                    "the slider (prismatic joint D) is at {:.3} mm, outside its travel {:.3} to {:.3} mm",
+                    rise * 1e3,
+                    w.slider.0 * 1e3,
+                    w.slider.1 * 1e3
+                ),
+                hint: LINKAGE_HINT.into(),
+            });
+        }
+        if let (Some(h), crate::scene::AbdomenConfig::Undulating) =
+            (world.abdomen, self.model.abdomen.config)
+        {
+            let q = fus.rotation.inverse() * *bodies[h].rotation();
+            let theta_d = self.model.abdomen.theta_d0 + crate::world::signed_angle(q, Vector::Y);
+            let what = || "theta_D of the abdomen (abdomen hinge)".to_string();
+            self.watch_range(what, theta_d, w.theta_d, ANGLE_SLACK)?;
+            self.watch_range(
+                what,
+                theta_d,
+                (-std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2),
+                0.0,
+            )?;
+        }
+        self.watch_energy()
+    }
+
+    /// An angle `value` against its `range` widened by `slack`, radians; `what` names it.
+    fn watch_range(
+        &self,
+        what: impl Fn() -> String,
+        value: f64,
+        range: (f64, f64),
+        slack: f64,
+    ) -> Result<(), SimError> {
+        if value >= range.0 - slack && value <= range.1 + slack {
+            return Ok(());
+        }
+        Err(SimError::Diverged {
+            t: self.t,
+            what: format!(
+                "{} = {:.2} deg, outside what the linkage allows ({:.2} to {:.2} deg{})",
+                what(),
+                value.to_degrees(),
+                range.0.to_degrees(),
+                range.1.to_degrees(),
+                if slack > 0.0 {
+                    format!(", +/-{:.0} deg of slack", slack.to_degrees())
+                } else {
+                    String::new()
+                }
+            ),
+            hint: LINKAGE_HINT.into(),
+        })
+    }
+
+    /// Energy growing without a source: the mechanical energy (kinetic + gravitational +
+    /// spring, as the probes count it) may not exceed the energy at the start plus the band's
+    /// work plus the air's work (`drag_work`, negative while the air dissipates; it must be
+    /// the air's whole work on the robot) by more than [`ENERGY_REL_TOL`] of the energy
+    /// turned over plus [`ENERGY_ABS_TOL`].
+    fn watch_energy(&self) -> Result<(), SimError> {
+        let world = &self.world;
+        let bodies = world.bodies();
+        let [kinetic, gravity, spring] = self.energy();
+        let energy = kinetic + gravity + spring;
+        let e0 = self.watch.energy0;
+        let budget = e0 + self.band_work + self.drag_work;
+        let turned_over = e0.abs() + self.band_work.abs() + self.drag_work.abs();
+        let tolerance = ENERGY_REL_TOL * turned_over + ENERGY_ABS_TOL;
+        if energy - budget <= tolerance {
+            return Ok(());
+        }
+        // Name where the energy sits: the body with the most kinetic energy or the hinge
+        // with the most spring energy.
+        let mut culprit = (f64::NEG_INFINITY, String::new());
+        for h in &world.bodies {
+            let rb = &bodies[*h];
+            if rb.is_dynamic() {
+                let e = body_kinetic_energy(rb, &body_mass_properties(rb));
+                if e > culprit.0 {
+                    culprit = (e, format!("kinetic energy of the {}", self.body_name(*h)));
                 }
             }
         }
-        Ok(())
+        for h in &world.hinges {
+            let d = h.deflection(bodies);
+            let e = 0.5 * h.k * d * d;
+            if e > culprit.0 {
+                culprit = (e, format!("spring energy of {}", self.hinge_name(h)));
+            }
+        }
+        Err(SimError::Diverged {
+            t: self.t,
+            what: format!(
+                "mechanical energy grew without a source: {energy:.6} J (kinetic {kinetic:.6}, gravity {gravity:.6}, spring {spring:.6}) exceeds the start's {e0:.6} J plus the band's work {:.6} J and the air's {:.6} J by {:.6} J (tolerance {tolerance:.6} J); most of it is the {} ({:.6} J)",
+                self.band_work,
+                self.drag_work,
+                energy - budget,
+                culprit.1,
+                culprit.0
+            ),
+            hint: "the integrator is creating energy: the time step is likely too large for the stiffest hinge, or the solver too loose for a heavy part on a loop closure (a long or heavy abdomen); lower sim.dt_s or sim.max_crank_step_deg, raise sim.pgs_iterations or sim.substeps, or lower the stiffness".into(),
+        })
+    }
+
+    /// Kinetic, gravitational and spring energy, counted as the probes count them but from
+    /// the bodies' own mass properties, which rapier only copies into place at the first
+    /// step (before it the probes read zero mass and so zero gravitational energy).
+    fn energy(&self) -> [f64; 3] {
+        let world = &self.world;
+        let bodies = world.bodies();
+        let g = self.model.sim.gravity;
+        let (mut kinetic, mut gravity) = (0.0, 0.0);
+        for h in &world.bodies {
+            let rb = &bodies[*h];
+            if rb.is_dynamic() {
+                let mp = body_mass_properties(rb);
+                kinetic += body_kinetic_energy(rb, &mp);
+                gravity += mp.mass() * g * rb.position().transform_point(mp.local_com).z;
+            }
+        }
+        let spring = world
+            .hinges
+            .iter()
+            .map(|h| {
+                let d = h.deflection(bodies);
+                0.5 * h.k * d * d
+            })
+            .sum();
+        [kinetic, gravity, spring]
+    }
+
+    /// A hinge's name and side for messages.
+    fn hinge_name(&self, h: &crate::world::Hinge) -> String {
+        for (i, s) in self.world.sides.iter().enumerate() {
+            if [s.wing_base, s.wall, s.wing].contains(&h.child) {
+                return format!("hinge {} ({})", h.name, SIDES[i]);
+            }
+        }
+        format!("hinge {}", h.name)
     }
 
     fn body_name(&self, h: RigidBodyHandle) -> String {
@@ -201,6 +385,100 @@ impl<'m> Simulation<'m> {
         probe::read(self.model, &self.world, &mut s);
         s
     }
+}
+
+/// Sides in the order of `World::sides`.
+const SIDES: [&str; 2] = ["left", "right"];
+/// Steps between the watch's costlier checks (drift, joints, energy).
+const WATCH_EVERY: usize = 16;
+/// How far a linkage angle may stray beyond its range over a crank turn before the run is
+/// called diverged: compliance and loop drift move them by about 1e-4 rad.
+const ANGLE_SLACK: f64 = 10.0 * std::f64::consts::PI / 180.0;
+/// The same for the slider, as a fraction of its travel.
+const SLIDER_SLACK: f64 = 0.2;
+/// Energy growth without a source tolerated, relative to the energy turned over (the
+/// default bench loses about 0.2 % of the band's work to the solver; it never gains).
+const ENERGY_REL_TOL: f64 = 0.05;
+/// And absolute, for the first steps when little energy has been turned over.
+const ENERGY_ABS_TOL: f64 = 1e-4;
+const LINKAGE_HINT: &str = "the linkage is coming apart: the time step is likely too large for the hinge stiffness or the band torque; lower sim.dt_s or sim.max_crank_step_deg, or raise sim.substeps or sim.pgs_iterations";
+
+/// What the divergence watch compares against: each joint's range over one crank turn of the
+/// exact linkage kinematics, and the mechanical energy at the start.
+#[derive(Debug, Clone, Default)]
+struct Watch {
+    theta_a: (f64, f64),
+    theta_b: (f64, f64),
+    theta_c: (f64, f64),
+    /// Slider rise, metres.
+    slider: (f64, f64),
+    theta_d: (f64, f64),
+    energy0: f64,
+}
+
+impl Watch {
+    fn new(model: &Model, energy0: f64) -> Watch {
+        let empty = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut w = Watch {
+            theta_a: empty,
+            theta_b: empty,
+            theta_c: empty,
+            slider: empty,
+            theta_d: empty,
+            energy0,
+        };
+        let grow = |r: &mut (f64, f64), v: f64| *r = (r.0.min(v), r.1.max(v));
+        const N: usize = 720;
+        for i in 0..N {
+            let phi = i as f64 * std::f64::consts::TAU / N as f64;
+            if let Some(c) = crate::world::Configuration::at_crank_angle(model, phi) {
+                grow(&mut w.theta_a, c.theta_a);
+                grow(&mut w.theta_b, c.wall - c.theta_a);
+                grow(&mut w.theta_c, c.wall);
+                grow(&mut w.slider, c.x);
+                grow(&mut w.theta_d, c.theta_d);
+            }
+        }
+        // Validation makes every crank angle reachable; should one not be, watch nothing
+        // rather than everything.
+        for r in [
+            &mut w.theta_a,
+            &mut w.theta_b,
+            &mut w.theta_c,
+            &mut w.theta_d,
+        ] {
+            if r.0 > r.1 {
+                *r = (-std::f64::consts::PI, std::f64::consts::PI);
+            }
+        }
+        if w.slider.0 > w.slider.1 {
+            w.slider = (f64::NEG_INFINITY, f64::INFINITY);
+        }
+        w
+    }
+}
+
+/// A body's mass properties: rapier's, or before the first step (when rapier has not yet
+/// set them) the ones the builder gave it.
+fn body_mass_properties(rb: &RigidBody) -> MassProperties {
+    let mp = &rb.mass_properties();
+    if mp.local_mprops.inv_mass > 0.0 {
+        return mp.local_mprops;
+    }
+    match mp.additional_local_mprops.as_deref() {
+        Some(RigidBodyAdditionalMassProps::MassProps(p)) => *p,
+        Some(RigidBodyAdditionalMassProps::Mass(m)) => {
+            MassProperties::new(Vector::ZERO, *m, Vector::ZERO)
+        }
+        None => mp.local_mprops,
+    }
+}
+
+/// One body's kinetic energy, as [`probe::kinetic_energy`] counts it.
+fn body_kinetic_energy(rb: &RigidBody, mp: &MassProperties) -> f64 {
+    let w_local = rb.rotation().inverse() * rb.angvel();
+    let iw = mp.reconstruct_inertia_matrix() * w_local;
+    0.5 * mp.mass() * rb.linvel().length_squared() + 0.5 * w_local.dot(iw)
 }
 
 /// The samples of a run and the number of steps it took.

@@ -1,0 +1,87 @@
+//! The same scene and settings give the same bytes: two runs of the binary, identical CSVs
+//! and identical `--json` metrics apart from the wall-clock fields.
+//!
+//! Not yet covered (the commands do not exist yet): the free-flight scene, and sweeps and
+//! compares with 1 and 2 `--jobs`.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// Runs `brb run SCENE --duration 0.1 --json` into `out`; returns the JSON metrics line.
+fn run(scene: &str, sets: &[&str], out: &Path) -> serde_json::Value {
+    let _ = std::fs::remove_dir_all(out);
+    let mut args = vec![
+        "run".to_string(),
+        scene.to_string(),
+        "--duration".into(),
+        "0.1".into(),
+        "--json".into(),
+        "--out".into(),
+        out.display().to_string(),
+    ];
+    for s in sets {
+        args.push("--set".into());
+        args.push(s.to_string());
+    }
+    let o = Command::new(env!("CARGO_BIN_EXE_brb"))
+        .args(&args)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let stdout = String::from_utf8(o.stdout).unwrap();
+    let line = stdout.lines().next().expect("one JSON line");
+    serde_json::from_str(line).unwrap()
+}
+
+fn without_wall_clock(mut v: serde_json::Value) -> serde_json::Value {
+    let m = v.as_object_mut().unwrap();
+    for k in ["wall_s", "real_time_factor"] {
+        assert!(m.remove(k).is_some(), "metrics lost `{k}`");
+    }
+    v
+}
+
+fn twice(tag: &str, scene: &str, sets: &[&str], name: &str) {
+    let dir = |i: usize| -> PathBuf {
+        std::env::temp_dir().join(format!("brb-determinism-{}-{tag}-{i}", std::process::id()))
+    };
+    let (a, b) = (dir(1), dir(2));
+    let ma = run(scene, sets, &a);
+    let mb = run(scene, sets, &b);
+    let csv_a = std::fs::read(a.join(format!("{name}.csv"))).unwrap();
+    let csv_b = std::fs::read(b.join(format!("{name}.csv"))).unwrap();
+    assert!(csv_a.len() > 1000, "{tag}: CSV of {} bytes", csv_a.len());
+    assert!(csv_a == csv_b, "{tag}: the two runs' CSVs differ");
+    assert_eq!(
+        without_wall_clock(ma),
+        without_wall_clock(mb),
+        "{tag}: metrics differ"
+    );
+    let _ = std::fs::remove_dir_all(&a);
+    let _ = std::fs::remove_dir_all(&b);
+}
+
+#[test]
+fn the_undulating_bench_twice_gives_identical_outputs() {
+    twice(
+        "bench",
+        "scenes/bench-undulating.toml",
+        &[],
+        "bench-undulating",
+    );
+}
+
+/// The unclamped robot (no free-flight scene yet: the fuselage simply falls, flapping).
+#[test]
+fn the_unclamped_robot_twice_gives_identical_outputs() {
+    twice(
+        "unclamped",
+        "scenes/bench-undulating.toml",
+        &["fuselage.clamped=false"],
+        "bench-undulating",
+    );
+}

@@ -1,0 +1,110 @@
+//! The divergence watch through the binary: a run that blows up stops with exit 1, says
+//! when, what and where, and keeps what it recorded as `NAME.partial.csv` only.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+struct Diverged {
+    stderr: String,
+    partial_rows: usize,
+}
+
+/// Runs the undulating bench with `sets` into a fresh folder holding a stale `NAME.csv`
+/// from an earlier run; asserts the divergence contract and returns what it said.
+fn diverge(tag: &str, sets: &[&str]) -> Diverged {
+    let out: PathBuf =
+        std::env::temp_dir().join(format!("brb-diverge-{}-{tag}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    std::fs::create_dir_all(&out).unwrap();
+    let stale = out.join("bench-undulating.csv");
+    std::fs::write(&stale, "t_s\n0\n").unwrap();
+    let mut args = vec![
+        "run".to_string(),
+        "scenes/bench-undulating.toml".into(),
+        "--duration".into(),
+        "0.05".into(),
+        "--out".into(),
+        out.display().to_string(),
+    ];
+    for s in sets {
+        args.push("--set".into());
+        args.push(s.to_string());
+    }
+    let o = Command::new(env!("CARGO_BIN_EXE_brb"))
+        .args(&args)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(1), "{sets:?}: {stderr}");
+    assert!(stderr.contains("diverged at t = "), "{stderr}");
+    assert!(stderr.contains("bench-undulating.partial.csv"), "{stderr}");
+    let partial = out.join("bench-undulating.partial.csv");
+    let text = std::fs::read_to_string(&partial).expect("the partial recording is kept");
+    assert!(text.starts_with("t_s,"), "{text}");
+    assert!(
+        !stale.exists(),
+        "a complete-looking NAME.csv was left beside the partial one"
+    );
+    let names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, ["bench-undulating.partial.csv"], "{names:?}");
+    let partial_rows = text.lines().count() - 1;
+    let _ = std::fs::remove_dir_all(&out);
+    Diverged {
+        stderr,
+        partial_rows,
+    }
+}
+
+/// The time the error names, s.
+fn t_of(stderr: &str) -> f64 {
+    let i = stderr.find("diverged at t = ").unwrap() + "diverged at t = ".len();
+    stderr[i..].split(' ').next().unwrap().parse().unwrap()
+}
+
+/// The example: a hinge stiffness of 1e3 N m/rad (1e6 mN m/rad). The integrator
+/// creates energy in the first steps; the energy watch catches it within microseconds.
+#[test]
+fn a_stiff_thorax_is_stopped_by_the_energy_watch() {
+    let d = diverge("stiff", &["thorax.k_mnm_per_rad=1e6"]);
+    let t = t_of(&d.stderr);
+    assert!(t > 0.0 && t < 1e-3, "caught at t = {t} s: {}", d.stderr);
+    for needle in [
+        "mechanical energy grew without a source",
+        "hinge A",
+        "time step",
+    ] {
+        assert!(d.stderr.contains(needle), "no `{needle}`: {}", d.stderr);
+    }
+    assert!(d.partial_rows >= 2, "{} rows", d.partial_rows);
+}
+
+/// Far stiffer still, the linkage itself flies apart in one step: the joint-range watch.
+#[test]
+fn a_linkage_thrown_out_of_its_range_is_stopped() {
+    let d = diverge("range", &["thorax.k_mnm_per_rad=1e9"]);
+    for needle in [
+        "theta_A of the",
+        "outside what the linkage allows",
+        "hinge A",
+    ] {
+        assert!(d.stderr.contains(needle), "no `{needle}`: {}", d.stderr);
+    }
+}
+
+/// The largest step the scene allows with one substep of one iteration: the loop closures
+/// come apart (the drift watch).
+#[test]
+fn a_coarse_solver_is_stopped_by_the_drift_watch() {
+    let d = diverge(
+        "coarse",
+        &["sim.dt_s=1e-3", "sim.substeps=1", "sim.pgs_iterations=1"],
+    );
+    let t = t_of(&d.stderr);
+    assert!(t < 0.01, "caught at t = {t} s");
+    for needle in ["loop closure", "drifted", "sim.substeps"] {
+        assert!(d.stderr.contains(needle), "no `{needle}`: {}", d.stderr);
+    }
+}
