@@ -341,12 +341,17 @@ fn load_layers(
         None => Table::new(),
         Some(Value::String(inc)) => {
             let inc_path = path.parent().unwrap_or(Path::new(".")).join(&inc);
-            if !inc_path.exists() {
+            if !inc_path.is_file() {
+                let what = if inc_path.exists() {
+                    "is not a file"
+                } else {
+                    "does not exist"
+                };
                 return Err(key_error(
                     path,
                     &own_origins,
                     "include",
-                    format!("included file `{}` does not exist", inc_path.display()),
+                    format!("included file `{}` {what}", inc_path.display()),
                 ));
             }
             chain.push(canonical);
@@ -636,9 +641,10 @@ fn name_ok(name: &str) -> bool {
 /// | `wing.l7_mm` | l7 sin(Phi) < l6 | the planform closes inside the span |
 /// | `wing.i_wing_kg_m2` | m1 R_C^2 < I < m1 l6^2 | the upper bound here, the lower in `Model::compile` |
 ///
-/// plus the linkage (Eq. 1), the crank-slider (l4 > l5, the slider's travel inside what the
-/// thorax can follow with the wing bases below vertical, |theta_A| < 90 deg), the band curve (from [0, 0], turns rising, torque non-negative and
-/// non-decreasing) and the scene name (letters, digits, `-`, `_`, `.`).
+/// plus the linkage (Eq. 1), the crank-slider (l4 > l5, the slider's whole travel inside
+/// what the thorax can follow with the wing bases below vertical, |theta_A| < 90 deg), the
+/// band curve (from [0, 0], turns rising, torque non-negative and non-decreasing) and the
+/// scene name (letters, digits, `-`, `_`, `.`: it names the output files).
 fn validate(s: &LoadedScene) -> Result<(), SceneError> {
     let sc = &s.scene;
     let positive: [(&str, f64); 32] = [
