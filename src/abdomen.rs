@@ -25,8 +25,7 @@ pub fn build(
     let dir0 = Vector::new(-a.theta_d0.cos(), 0.0, a.theta_d0.sin());
     let along = Matrix::from_quat(Rotation::from_rotation_arc(Vector::X, dir0));
     let rings = Vector::new(a.ring_length, a.ring_length / 4.0, a.ring_length / 4.0);
-    let mp =
-        MassProperties::with_inertia_matrix(dir0 * a.d5, a.m2, box_inertia(a.m2, rings, &along));
+    let mp = crate::model::mass_properties(dir0 * a.d5, a.m2, box_inertia(a.m2, rings, &along));
     let y_axis = base.rotation * Vector::Y;
     match a.config {
         AbdomenConfig::Fixed => {

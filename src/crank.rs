@@ -46,7 +46,7 @@ pub fn build(
     // Crank: a PLA arm from O to E (local +z at phi = 0), plus the band's share about x.
     let mut crank_inertia = box_inertia(c.crank_mass, Vector::new(w, t, c.l5), &Matrix::IDENTITY);
     crank_inertia.x_axis.x += c.band_inertia;
-    let crank_mp = MassProperties::with_inertia_matrix(
+    let crank_mp = crate::model::mass_properties(
         Vector::new(0.0, 0.0, c.l5 / 2.0),
         c.crank_mass,
         crank_inertia,
@@ -66,11 +66,8 @@ pub fn build(
 
     // Rod: from E, local +z towards D.
     let rod_inertia = box_inertia(c.rod_mass, Vector::new(w, t, c.l4), &Matrix::IDENTITY);
-    let rod_mp = MassProperties::with_inertia_matrix(
-        Vector::new(0.0, 0.0, c.l4 / 2.0),
-        c.rod_mass,
-        rod_inertia,
-    );
+    let rod_mp =
+        crate::model::mass_properties(Vector::new(0.0, 0.0, c.l4 / 2.0), c.rod_mass, rod_inertia);
     let e = pin(c, cfg.phi);
     let rod_pose = base * Pose::from_parts(e, Rotation::from_axis_angle(Vector::X, cfg.rod));
     let rod = b.body(rod_pose, rod_mp);

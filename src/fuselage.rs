@@ -24,7 +24,7 @@ pub fn mass_properties(m: &Model) -> MassProperties {
         )
     };
     let inertia = bar(f.mass, f.rod_length) + bar(f.band_mass, f.band_length);
-    MassProperties::with_inertia_matrix(centre, mass, inertia)
+    crate::model::mass_properties(centre, mass, inertia)
 }
 
 /// Inserts the fuselage at `base`.

@@ -5,7 +5,7 @@
 //! and radians; the scene's `_mm`, `_g`, `_deg`, `_mnm_per_rad` keys are converted here and
 //! nowhere else.
 
-use crate::rapier::prelude::{Matrix, Vector};
+use crate::rapier::prelude::{MassProperties, Matrix, Vector};
 use crate::scene::{
     AbdomenConfig, AeroModel, AoaMode, LoadedScene, Scene, SceneError, SliderLayout,
 };
@@ -104,6 +104,25 @@ fn chord(l6: f64, l7: f64, cr: f64, phi: f64, r: f64) -> f64 {
     } else {
         b * (l6 - r) / (l6 - a)
     }
+}
+
+/// Mass properties from a centre of mass, a mass and an inertia tensor (body frame).
+///
+/// parry's eigen-decomposition (glamx 0.3) decides degeneracy with an absolute threshold, so
+/// a tensor as small as this robot's parts (1e-10 to 1e-5 kg m^2) comes back with its
+/// principal moments but an identity frame: the tensor is decomposed at order one here and
+/// scaled back. Found by the independent oracle (tests/oracle_aero.rs).
+pub fn mass_properties(com: Vector, mass: f64, inertia: Matrix) -> MassProperties {
+    let scale = inertia
+        .to_cols_array()
+        .iter()
+        .fold(0.0f64, |a, v| a.max(v.abs()));
+    if scale == 0.0 {
+        return MassProperties::with_inertia_matrix(com, mass, inertia);
+    }
+    let mut mp = MassProperties::with_inertia_matrix(com, mass, inertia * (1.0 / scale));
+    mp.inv_principal_inertia /= scale;
+    mp
 }
 
 /// N equal strips over the span, each with the chord at its middle.
@@ -455,4 +474,20 @@ pub fn box_inertia(mass: f64, size: Vector, rot: &Matrix) -> Matrix {
 pub fn rod_inertia(mass: f64, length: f64, dir: &Vector) -> Matrix {
     let outer = Matrix::from_cols(*dir * dir.x, *dir * dir.y, *dir * dir.z);
     (Matrix::IDENTITY - outer) * (mass * length * length / 12.0)
+}
+
+#[cfg(test)]
+mod mass_tests {
+    use super::*;
+
+    /// A small tensor with distinct principal axes survives the decomposition.
+    #[test]
+    fn small_inertia_tensors_keep_their_axes() {
+        let i = Matrix::from_diagonal(Vector::new(3e-6, 2e-6, 1e-9));
+        let mp = mass_properties(Vector::ZERO, 1e-3, i);
+        let back = mp.reconstruct_inertia_matrix();
+        for (a, b) in back.to_cols_array().iter().zip(i.to_cols_array()) {
+            assert!((a - b).abs() < 1e-15, "{back:?} vs {i:?}");
+        }
+    }
 }

@@ -71,7 +71,7 @@ pub fn build_slider(
 ) -> RigidBodyHandle {
     let t = &m.thorax;
     let size = Vector::new(t.plate_width, 2.0 * t.l3, t.plate_thickness);
-    let mp = MassProperties::with_inertia_matrix(
+    let mp = crate::model::mass_properties(
         Vector::ZERO,
         t.base_mass,
         box_inertia(t.base_mass, size, &Matrix::IDENTITY),
@@ -137,7 +137,7 @@ pub fn build_side(
         a + Rotation::from_axis_angle(axis, cfg.theta_a) * Vector::new(0.0, sign * t.l1, 0.0);
 
     let plate = Vector::new(t.plate_width, t.l1, t.plate_thickness);
-    let wb_mp = MassProperties::with_inertia_matrix(
+    let wb_mp = crate::model::mass_properties(
         Vector::new(0.0, sign * t.l1 / 2.0, 0.0),
         t.wing_base_mass,
         box_inertia(t.wing_base_mass, plate, &Matrix::IDENTITY),
@@ -160,7 +160,7 @@ pub fn build_side(
     let rest_dir = Vector::new(0.0, sign * t.big_theta.cos(), t.big_theta.sin());
     let wall_plate = Vector::new(t.plate_width, t.l2, t.plate_thickness);
     let wall_rot = Matrix::from_quat(Rotation::from_axis_angle(axis, t.big_theta));
-    let wall_mp = MassProperties::with_inertia_matrix(
+    let wall_mp = crate::model::mass_properties(
         rest_dir * (t.l2 / 2.0),
         t.wall_mass,
         box_inertia(t.wall_mass, wall_plate, &wall_rot),

@@ -38,7 +38,7 @@ pub fn mass_properties(w: &WingModel, sign: f64) -> MassProperties {
     // Parallel-axis theorem back to the centre of mass.
     let shift = Matrix::from_diagonal(Vector::splat(com.length_squared()))
         - Matrix::from_cols(com * com.x, com * com.y, com * com.z);
-    MassProperties::with_inertia_matrix(com, w.m1, about_root - shift * w.m1)
+    crate::model::mass_properties(com, w.m1, about_root - shift * w.m1)
 }
 
 /// Inserts one wing on its wing base.
