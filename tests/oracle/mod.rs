@@ -13,19 +13,30 @@
 //!     M(phi) phi'' + 1/2 M'(phi) phi'^2 = Q(phi, phi') - dV/dphi
 //! ```
 //!
-//! integrated with classic RK4 at a fixed step. The derivatives `d/dphi` and `d2/dphi2` of
-//! every kinematic quantity are carried exactly by second-order Taylor jets ([`J`]), so
-//! `M`, `M'` and `dV/dphi` are exact, not finite differences.
+//! integrated with classic RK4 at an adaptive step (see [`Oracle::run`]). The derivatives
+//! `d/dphi` and `d2/dphi2` of every kinematic quantity are carried exactly by second-order
+//! Taylor jets ([`J`]), so `M`, `M'` and `dV/dphi` are exact, not finite differences.
 //!
-//! Assumptions: fuselage clamped to the world; the feathering hinge locked (each wing rigid
-//! with its wing base, whatever `wing.feathering` says); left and right sides symmetric (each
-//! per-side term counted twice); gravity along -z.
+//! The generalized force `Q` is the band's torque, its viscous loss `-c_b phi'`
+//! (`band.damping_mnm_s_per_rad`) and the air's moment on both wings times
+//! `dtheta_A/dphi`. The air (`aero.model`) is `none`, the lumped `quadratic` drag moment
+//! `-c theta_A'|theta_A'|`, or the paper's `blade` elements (Section III-B, Eqs. 10-20): N equal
+//! strips, strip i at r_i = (i + 1/2) l6/N with the chord c(r_i), speed r_i theta_A' (the wing
+//! turns about the flapping axis; the quarter-chord offset is along that axis and adds no
+//! speed), drag 1/2 rho c (r theta_A')^2 C_D dr, lift the same with C_L, Lee et al.'s
+//! coefficients at Re = cbar U_ref / nu. Only the drag has a moment about the flapping axis
+//! (lift lies along it), so the lift is recorded, not fed back.
+//!
+//! Assumptions: fuselage clamped to the world; no wind; the feathering hinge locked (each
+//! wing rigid with its wing base, whatever `wing.feathering` says), so with `aero.aoa =
+//! "geometric"` the air meets the flat wing square on (alpha = 90 deg, no lift); left and
+//! right sides symmetric (each per-side term counted twice); gravity along -z.
 //!
 //! Body frame: x forward, y left, z up, origin at the slider's rest point D0. All planar
 //! positions below are written `(y, z)` (thorax and crank-slider, which move in the y-z
 //! plane) or `(x, z)` (abdomen, which moves in the x-z plane). SI units throughout.
 
-use brb::scene::{AbdomenConfig, AeroModel, Scene};
+use brb::scene::{AbdomenConfig, AeroModel, AoaMode, Scene};
 use std::f64::consts::TAU;
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
@@ -289,6 +300,23 @@ pub struct Oracle {
     /// Quadratic drag coefficient of one wing about its flapping axis (N m s^2):
     /// c = 1/2 rho C_D int_0^l6 chord(r) r^3 dr (Eqs. 13 and 17, strips dF = 1/2 rho c (r theta')^2 C_D dr); 0 with aero "none".
     pub c_drag: f64,
+    // Blade elements (aero "blade").
+    pub strips: usize,
+    pub aoa: AoaMode,
+    /// `aero.paper_aoa_deg` in rad.
+    pub paper_aoa: f64,
+    pub nu: f64,
+    /// Fixed U_ref (`aero.u_ref_m_s`); `None`: the running f l defined with Eq. (12).
+    pub u_ref_fixed: Option<f64>,
+    /// Mean chord, Eq. (10) (= S / l6).
+    pub cbar: f64,
+    /// Radius of the second moment of area, Eq. (11): R2 = sqrt(int c r^2 dr / S).
+    pub r2: f64,
+    /// Strip sums of one wing: sum c(r_i) r_i^2 dr (force) and sum c(r_i) r_i^3 dr (moment).
+    pub strip_r2: f64,
+    pub strip_r3: f64,
+    /// Viscous loss on the crank (N m s/rad), `band.damping_mnm_s_per_rad`.
+    pub damping: f64,
     pub g: f64,
     /// Crank rate above which [`Oracle::run`] shortens its step (rad/s); see there.
     pub omega_ref: f64,
@@ -312,8 +340,76 @@ pub struct OracleSample {
     /// Work done by the band on the crank since release (>= 0).
     pub band_work: f64,
     /// Work done by the air drag on the wings since release (<= 0; minus the dissipated
-    /// energy). Energy balance: delta(kinetic + potential) = band_work + drag_work.
+    /// energy). Energy balance:
+    /// delta(kinetic + potential) = band_work + drag_work + damping_work.
     pub drag_work: f64,
+    /// Work done by the band's viscous loss on the crank since release (<= 0).
+    pub damping_work: f64,
+    /// Wing-base rate theta_A' (rad/s).
+    pub theta_a_dot: f64,
+    /// Air's moment about the flapping axis on one wing (N m; opposes theta_A').
+    pub flap_moment: f64,
+    /// The paper's sums over strips and both wings of |dF_D| and |dF_L| (N); 0 unless blade.
+    pub drag: f64,
+    pub lift: f64,
+    /// Their time integrals since release (N s), for exact time means.
+    pub drag_impulse: f64,
+    pub lift_impulse: f64,
+    /// U_ref (m/s) and Re = cbar U_ref / nu (unclamped) in force at this sample.
+    pub u_ref: f64,
+    pub reynolds: f64,
+}
+
+/// Lee et al.'s translational coefficients (Section III-B) at a Reynolds number.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LeeCoefficients {
+    pub a_d: f64,
+    pub c_d0: f64,
+    pub a_l: f64,
+}
+
+impl LeeCoefficients {
+    /// Below this Re the laws are clamped.
+    pub const RE_MIN: f64 = 100.0;
+    pub fn at(re: f64) -> LeeCoefficients {
+        let re = if re < Self::RE_MIN { Self::RE_MIN } else { re };
+        LeeCoefficients {
+            a_d: 1.873 - 3.14 * re.powf(-0.369),
+            c_d0: 0.031 + 10.48 * re.powf(-0.764),
+            a_l: 1.966 - 3.94 * re.powf(-0.429),
+        }
+    }
+    /// Eq. (19).
+    pub fn c_d(&self, alpha: f64) -> f64 {
+        self.c_d0 + self.a_d * (1.0 - (2.0 * alpha).cos())
+    }
+    /// Eq. (20).
+    pub fn c_l(&self, alpha: f64) -> f64 {
+        self.a_l * (2.0 * alpha).sin()
+    }
+}
+
+/// The air on one wing turning at theta_A' = `w`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WingAir {
+    /// Moment about the flapping axis (N m).
+    pub moment: f64,
+    /// Sums over the strips of |dF_D| and |dF_L| (N).
+    pub drag: f64,
+    pub lift: f64,
+}
+
+/// The running U_ref of Eq. (12): f l of the last stroke cycle completed, cycles closing at
+/// the upper turning points of theta_A (theta_A' going from > 0 to <= 0).
+#[derive(Clone, Copy, Debug)]
+struct UrefTracker {
+    /// U_ref of the last completed cycle; `None` until the first closes.
+    last_cycle: Option<f64>,
+    /// Time and travelled distance where the current cycle began (release: 0, 0).
+    cycle_t0: f64,
+    cycle_s0: f64,
+    /// theta_A' and travelled distance at the start of the previous step, and its time.
+    prev: Option<(f64, f64, f64)>,
 }
 
 /// Everything the equation of motion needs at one crank angle.
@@ -411,12 +507,30 @@ impl Oracle {
             rho: s.aero.rho_kg_m3,
             cd: s.aero.drag_cd,
             c_drag: 0.0,
+            strips: s.aero.strips,
+            aoa: s.aero.aoa,
+            paper_aoa: s.aero.paper_aoa_deg.to_radians(),
+            nu: s.aero.nu_m2_s,
+            u_ref_fixed: s.aero.u_ref_m_s,
+            cbar: 0.0,
+            r2: 0.0,
+            strip_r2: 0.0,
+            strip_r3: 0.0,
+            damping: s.band.damping_mnm_s_per_rad * 1e-3,
             g: s.sim.gravity_m_s2,
             omega_ref: 500.0,
         };
         if o.aero == AeroModel::Quadratic {
             o.c_drag = 0.5 * o.rho * o.cd * o.chord_moment(3);
         }
+        assert!(
+            s.aero.wind_m_s.iter().all(|v| *v == 0.0),
+            "oracle: no wind on the bench"
+        );
+        o.cbar = o.wing_area() / o.l6;
+        o.r2 = (o.chord_moment(2) / o.wing_area()).sqrt();
+        o.strip_r2 = o.strip_sum(2);
+        o.strip_r3 = o.strip_sum(3);
         // The thorax must assemble at rest on the branch with B = A + (l1, 0).
         let ta0 = o.theta_a_of_x(0.0);
         assert!(ta0.abs() < 1e-9, "oracle: theta_a(0) = {ta0}, expected 0");
@@ -462,6 +576,18 @@ impl Oracle {
     /// Planform area S of one wing.
     pub fn wing_area(&self) -> f64 {
         self.chord_moment(0)
+    }
+
+    /// sum_i c(r_i) r_i^k dr over the `aero.strips` equal strips, midpoints r_i.
+    pub fn strip_sum(&self, k: i32) -> f64 {
+        let n = self.strips.max(1);
+        let dr = self.l6 / n as f64;
+        (0..n)
+            .map(|i| {
+                let r = (i as f64 + 0.5) * dr;
+                self.chord(r) * r.powi(k) * dr
+            })
+            .sum()
     }
 
     // ----- Kinematics -----
@@ -675,49 +801,129 @@ impl Oracle {
             - self.band_energy_turns(self.turns_left(phi)))
     }
 
-    /// Generalized drag force of both wings: Q = 2 tau_drag dtheta_a/dphi with
-    /// tau_drag = -c theta_a' |theta_a'| (Eq. 17).
-    fn q_drag(&self, dtheta_a: f64, phi_dot: f64) -> f64 {
-        let w = dtheta_a * phi_dot;
-        -2.0 * self.c_drag * w * w.abs() * dtheta_a
+    /// Re = cbar U_ref / nu (Eq. 12), unclamped.
+    pub fn reynolds(&self, u_ref: f64) -> f64 {
+        self.cbar * u_ref / self.nu
     }
 
-    /// State derivative of (phi, phi', drag work).
-    fn rhs(&self, y: [f64; 3]) -> [f64; 3] {
-        let [phi, om, _] = y;
-        let tr = self.terms(phi);
-        let qd = self.q_drag(tr.dtheta_a, om);
-        let q = self.band_torque(self.turns_left(phi)) + qd;
-        let acc = (q - tr.dv - 0.5 * tr.dm * om * om) / tr.m;
-        [om, acc, qd * om]
+    /// Angle of attack of the blade elements: the paper's, or the geometric one of the rigid
+    /// flat wing flapping about x (the air square on the chord: 90 deg).
+    pub fn alpha(&self) -> f64 {
+        match self.aoa {
+            AoaMode::Paper => self.paper_aoa,
+            AoaMode::Geometric => std::f64::consts::FRAC_PI_2,
+        }
     }
 
-    fn sample(&self, t: f64, y: [f64; 3]) -> OracleSample {
-        let tr = self.terms(y[0]);
+    /// The air on one wing turning at theta_A' = `w` with reference speed `u_ref`.
+    pub fn wing_air(&self, w: f64, u_ref: f64) -> WingAir {
+        match self.aero {
+            AeroModel::None => WingAir {
+                moment: 0.0,
+                drag: 0.0,
+                lift: 0.0,
+            },
+            // The lumped model has a moment and no forces (as brb reports it).
+            AeroModel::Quadratic => WingAir {
+                moment: -self.c_drag * w * w.abs(),
+                drag: 0.0,
+                lift: 0.0,
+            },
+            AeroModel::Blade => {
+                let co = LeeCoefficients::at(self.reynolds(u_ref));
+                let alpha = self.alpha();
+                let (cd, cl) = (co.c_d(alpha), co.c_l(alpha).abs());
+                let q = 0.5 * self.rho * w * w; // times c (r)^2 dr per strip
+                WingAir {
+                    // Eq. (17): each strip's drag (Eq. 13) opposes its speed r w, lever r.
+                    moment: -q * cd * self.strip_r3 * w.signum(),
+                    drag: q * cd * self.strip_r2,
+                    lift: q * cl * self.strip_r2,
+                }
+            }
+        }
+    }
+
+    fn u_ref(&self, tr: &UrefTracker, t: f64, travelled: f64) -> f64 {
+        if let Some(u) = self.u_ref_fixed {
+            u
+        } else if let Some(u) = tr.last_cycle {
+            u
+        } else if t > 0.0 {
+            travelled / t
+        } else {
+            0.0
+        }
+    }
+
+    /// State derivative of y = (phi, phi', drag work, damping work, drag impulse, lift
+    /// impulse, distance travelled by the point at R2), and theta_A'.
+    fn rhs(&self, t: f64, y: [f64; NY], tr: &UrefTracker) -> ([f64; NY], f64) {
+        let [phi, om, ..] = y;
+        let u_ref = self.u_ref(tr, t, y[6]);
+        let tr_ = self.terms(phi);
+        let w = tr_.dtheta_a * om;
+        let air = self.wing_air(w, u_ref);
+        let qd = 2.0 * air.moment * tr_.dtheta_a;
+        let qb = -self.damping * om;
+        let q = self.band_torque(self.turns_left(phi)) + qd + qb;
+        let acc = (q - tr_.dv - 0.5 * tr_.dm * om * om) / tr_.m;
+        (
+            [
+                om,
+                acc,
+                qd * om,
+                qb * om,
+                2.0 * air.drag,
+                2.0 * air.lift,
+                self.r2 * w.abs(),
+            ],
+            w,
+        )
+    }
+
+    fn sample(&self, t: f64, y: [f64; NY], tr: &UrefTracker) -> OracleSample {
+        let terms = self.terms(y[0]);
+        let u_ref = self.u_ref(tr, t, y[6]);
+        let w = terms.dtheta_a * y[1];
+        let air = self.wing_air(w, u_ref);
         OracleSample {
             t,
             phi: y[0],
             phi_dot: y[1],
-            x: tr.x,
-            theta_a: tr.theta_a,
-            theta_d: tr.theta_d,
-            kinetic: 0.5 * tr.m * y[1] * y[1],
-            potential: tr.v,
+            x: terms.x,
+            theta_a: terms.theta_a,
+            theta_d: terms.theta_d,
+            kinetic: 0.5 * terms.m * y[1] * y[1],
+            potential: terms.v,
             band_work: self.band_work(y[0]),
             drag_work: y[2],
+            damping_work: y[3],
+            theta_a_dot: w,
+            flap_moment: air.moment,
+            drag: 2.0 * air.drag,
+            lift: 2.0 * air.lift,
+            drag_impulse: y[4],
+            lift_impulse: y[5],
+            u_ref,
+            reynolds: self.reynolds(u_ref),
         }
     }
 
-    /// One classic RK4 step of length `h`.
-    fn rk4(&self, y: [f64; 3], h: f64) -> [f64; 3] {
-        let add =
-            |y: [f64; 3], k: [f64; 3], h: f64| [y[0] + h * k[0], y[1] + h * k[1], y[2] + h * k[2]];
-        let k1 = self.rhs(y);
-        let k2 = self.rhs(add(y, k1, 0.5 * h));
-        let k3 = self.rhs(add(y, k2, 0.5 * h));
-        let k4 = self.rhs(add(y, k3, h));
+    /// One classic RK4 step of length `h` from (t, y), `k1` given.
+    fn rk4(&self, t: f64, y: [f64; NY], k1: [f64; NY], h: f64, tr: &UrefTracker) -> [f64; NY] {
+        let add = |y: [f64; NY], k: [f64; NY], h: f64| {
+            let mut o = y;
+            for j in 0..NY {
+                o[j] += h * k[j];
+            }
+            o
+        };
+        let k2 = self.rhs(t + 0.5 * h, add(y, k1, 0.5 * h), tr).0;
+        let k3 = self.rhs(t + 0.5 * h, add(y, k2, 0.5 * h), tr).0;
+        let k4 = self.rhs(t + h, add(y, k3, h), tr).0;
         let mut out = y;
-        for j in 0..3 {
+        for j in 0..NY {
             out[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
         }
         out
@@ -732,12 +938,25 @@ impl Oracle {
     /// drops ~400-fold, at > 1e4 rad/s; a fixed 1e-6 s step cannot resolve that.) The step
     /// is also cut to land on every sample time. All steps scale with `dt`, so the scheme
     /// stays 4th order in `dt`.
+    ///
+    /// The running U_ref is s(t)/t, evaluated at every RK4 stage, until the first cycle
+    /// closes, and then the last completed cycle's f l, a constant between closings. A cycle
+    /// is found closed at the first step start with theta_A' <= 0 after one with theta_A' > 0;
+    /// it closed at the time and distance interpolated linearly in theta_A' between the two,
+    /// and the new U_ref holds from that step start on (so up to one step late).
     pub fn run(&self, duration: f64, dt: f64, sample_dt: f64) -> Vec<OracleSample> {
         assert!(dt > 0.0 && duration >= 0.0 && sample_dt > 0.0);
-        let mut y = [self.phi0, 0.0, 0.0];
+        let mut y = [0.0; NY];
+        y[0] = self.phi0;
         let mut t = 0.0;
+        let mut tr = UrefTracker {
+            last_cycle: None,
+            cycle_t0: 0.0,
+            cycle_s0: 0.0,
+            prev: None,
+        };
         let mut out = Vec::with_capacity((duration / sample_dt) as usize + 2);
-        out.push(self.sample(0.0, y));
+        out.push(self.sample(0.0, y, &tr));
         let mut k = 1usize;
         while t < duration {
             let t_next = (k as f64 * sample_dt).min(duration);
@@ -752,16 +971,32 @@ impl Oracle {
                 } else {
                     h_max
                 };
-                y = self.rk4(y, h);
+                let (mut k1, w) = self.rhs(t, y, &tr);
+                if let Some((t0, w0, s0)) = tr.prev {
+                    if w0 > 0.0 && w <= 0.0 && self.u_ref_fixed.is_none() {
+                        // A cycle closed within the last step.
+                        let f = w0 / (w0 - w);
+                        let (tc, sc) = (t0 + f * (t - t0), s0 + f * (y[6] - s0));
+                        tr.last_cycle = Some((sc - tr.cycle_s0) / (tc - tr.cycle_t0));
+                        tr.cycle_t0 = tc;
+                        tr.cycle_s0 = sc;
+                        k1 = self.rhs(t, y, &tr).0;
+                    }
+                }
+                tr.prev = Some((t, w, y[6]));
+                y = self.rk4(t, y, k1, h, &tr);
                 t += h;
             }
             t = t_next;
-            out.push(self.sample(t, y));
+            out.push(self.sample(t, y, &tr));
             k += 1;
         }
         out
     }
 }
+
+/// Length of the oracle's state vector.
+const NY: usize = 7;
 
 // ---------------------------------------------------------------------------------------
 // Metrics.
@@ -780,6 +1015,15 @@ pub struct OracleMetrics {
     pub downstroke_s: f64,
     /// Mean time from a minimum of theta_a to the next maximum (s).
     pub upstroke_s: f64,
+    /// Time means over the window of the paper's lift and drag, summed over strips and both
+    /// wings (N): exact (from the integrated impulses), as brb's `mean_lift_n` means them.
+    pub mean_lift_n: f64,
+    pub mean_drag_n: f64,
+    /// The same lift mean taken as brb takes it: the plain mean of the window's samples.
+    pub sampled_mean_lift_n: f64,
+    /// U_ref and Re in force at the window's end.
+    pub u_ref: f64,
+    pub reynolds: f64,
 }
 
 /// Extremum through three equally spaced samples (parabolic refinement): (t, value).
@@ -835,11 +1079,49 @@ pub fn metrics(samples: &[OracleSample], window: f64) -> OracleMetrics {
             _ => {}
         }
     }
+    let span = last.t - first.t;
     OracleMetrics {
         flap_frequency_hz,
+        mean_lift_n: (last.lift_impulse - first.lift_impulse) / span,
+        mean_drag_n: (last.drag_impulse - first.drag_impulse) / span,
+        sampled_mean_lift_n: s.iter().map(|q| q.lift).sum::<f64>() / s.len() as f64,
+        u_ref: last.u_ref,
+        reynolds: last.reynolds,
         stroke_up: mean(&maxima),
         stroke_down: mean(&minima),
         downstroke_s: mean(&down),
         upstroke_s: mean(&up),
     }
+}
+
+/// Times of the maxima of theta_a over a whole run, parabola-refined on the samples. The
+/// crank turning forward, the n-th (from 1) closes stroke cycle n, at phi = phi0 + 2 pi n
+/// when released from the top.
+pub fn maxima_times(samples: &[OracleSample]) -> Vec<f64> {
+    (1..samples.len() - 1)
+        .filter_map(|i| {
+            let (a, b, c) = (
+                samples[i - 1].theta_a,
+                samples[i].theta_a,
+                samples[i + 1].theta_a,
+            );
+            (b > a && b >= c).then(|| {
+                let dt = 0.5 * (samples[i + 1].t - samples[i - 1].t);
+                parabola_peak(samples[i - 1].t, dt, a, b, c).0
+            })
+        })
+        .collect()
+}
+
+/// Exact time mean of the lift (both wings, N) over [t0, t1], from the integrated impulse
+/// (linear between samples).
+pub fn mean_lift_between(samples: &[OracleSample], t0: f64, t1: f64) -> f64 {
+    let impulse = |t: f64| {
+        let i = samples
+            .partition_point(|q| q.t <= t)
+            .clamp(1, samples.len() - 1);
+        let (a, b) = (&samples[i - 1], &samples[i]);
+        a.lift_impulse + (b.lift_impulse - a.lift_impulse) * (t - a.t) / (b.t - a.t)
+    };
+    (impulse(t1) - impulse(t0)) / (t1 - t0)
 }
