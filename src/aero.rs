@@ -4,9 +4,9 @@
 //! - `blade`: the paper's quasi-steady blade elements (Section III-B) applied in 3D. Each wing
 //!   is cut into spanwise strips; each strip sees the air relative to its quarter-chord
 //!   point, from the wing body's actual linear and angular velocity (flapping, feathering and
-//!   body motion all count), minus the spanwise component. Drag (Eq. 14) lies along that
-//!   air, lift (Eq. 15) perpendicular to it in the chord plane, with Lee et al.'s
-//!   coefficients (Eqs. 19-20) at the running Reynolds number (Eq. 17).
+//!   body motion all count), minus the spanwise component. Drag (Eq. 13) lies along that
+//!   air, lift (Eq. 14) perpendicular to it in the chord plane, with Lee et al.'s
+//!   coefficients (Eqs. 19-20) at the running Reynolds number (Eq. 12).
 //! - `quadratic`: the lumped drag moment `-c theta_A'|theta_A'|` on each flapping hinge, for
 //!   testing the mechanism on its own.
 //!
@@ -68,7 +68,7 @@ pub struct StripFrame {
     pub normal: Vector,
 }
 
-/// Eqs. (14)-(15) on one strip of area `area` with air velocity `air` relative to it.
+/// Eqs. (13)-(14) on one strip of area `area` with air velocity `air` relative to it.
 /// `fixed_alpha` is the paper's mode: coefficients at that angle, the strip taken to pitch
 /// with its leading edge first, so lift points to the leading-edge side.
 pub fn strip_force(
@@ -116,10 +116,10 @@ pub struct WingLoads {
     pub moment_o: Vector,
     pub drag: Vector,
     pub lift: Vector,
-    /// The paper's scalar sums (Eqs. 14-15 over the strips): magnitudes of drag and lift.
+    /// The paper's scalar sums (Eqs. 13-14 over the strips): magnitudes of drag and lift.
     pub drag_n: f64,
     pub lift_n: f64,
-    /// Moment about the flapping hinge A's axis (the paper's M_Fdrag, Eq. 16, in 3D).
+    /// Moment about the flapping hinge A's axis (the paper's M_Fdrag, Eq. 17, in 3D).
     pub flap_moment: f64,
     /// Geometric angle of attack at R2.
     pub aoa_r2: f64,
@@ -128,7 +128,7 @@ pub struct WingLoads {
 /// The stage's state: the running reference speed and the last forces, kept for probes.
 #[derive(Debug, Clone)]
 pub struct Stage {
-    /// U_ref of Re: fixed, or f l of the last completed stroke cycle (Eq. 17).
+    /// U_ref of Re: fixed, or f l of the last completed stroke cycle (Eq. 12).
     pub u_ref: f64,
     /// Distance travelled by the point at R2 since release and since the cycle began.
     travelled: f64,
@@ -155,7 +155,7 @@ impl Stage {
         }
     }
 
-    /// Re = cbar U_ref / nu (Eq. 17).
+    /// Re = cbar U_ref / nu (Eq. 12).
     pub fn reynolds(&self, m: &Model) -> f64 {
         m.wing.cbar * self.u_ref / m.aero.nu
     }

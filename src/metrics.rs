@@ -24,7 +24,7 @@ pub struct Metrics {
     pub loop_drift_max_m: f64,
     /// Largest left-right difference of theta_A over the run.
     pub wing_asymmetry_max_deg: f64,
-    /// The paper's lift and drag (Eqs. 14-15 summed over strips and both wings), time means.
+    /// The paper's lift and drag (Eqs. 13-14 summed over strips and both wings), time means.
     pub mean_lift_n: f64,
     pub mean_drag_n: f64,
     /// Mean of the air's total force on both wings along the body's z (up) and x (forward).
@@ -35,7 +35,7 @@ pub struct Metrics {
     /// Mean lift against the scene's baseline (`baseline = "..."`), percent.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub lift_gain_pct: Option<f64>,
-    /// Half the peak-to-peak of the paper's Eq. (22) moments: total, drag and abdomen parts.
+    /// Half the peak-to-peak of the paper's Eq. (23) moments: total, drag and abdomen parts.
     pub pitch_moment_amplitude_nm: f64,
     pub pitch_moment_drag_amplitude_nm: f64,
     pub pitch_moment_abdomen_amplitude_nm: f64,

@@ -64,11 +64,11 @@ pub struct WingModel {
     pub l7: f64,
     pub cr: f64,
     pub phi: f64,
-    /// Eq. (12): the mean chord.
+    /// Eq. (10): the mean chord.
     pub cbar: f64,
     /// Planform area of one wing.
     pub area: f64,
-    /// Eq. (13): radius of the second moment of area.
+    /// Eq. (11): radius of the second moment of area.
     pub r2: f64,
     pub m1: f64,
     pub rc: f64,
@@ -241,7 +241,7 @@ pub struct AeroParams {
     /// Uniform wind, world frame.
     pub wind: Vector,
     /// Quadratic model: flapping-hinge drag torque = -c theta'|theta'|, c = 1/2 rho C_D int c r^3 dr
-    /// (the paper's M_Fdrag, Eq. (16), with u = r theta').
+    /// (the paper's M_Fdrag, Eq. (17), with u = r theta').
     pub quadratic_c: f64,
 }
 

@@ -36,9 +36,9 @@ pub struct Sample {
     pub loss_work: f64,
     /// Largest loop-closure drift over the closures.
     pub loop_drift: f64,
-    /// The air's moment about each flapping hinge A (the paper's M_Fdrag, Eq. 16).
+    /// The air's moment about each flapping hinge A (the paper's M_Fdrag, Eq. 17).
     pub aero_moment: [f64; 2],
-    /// The paper's scalar sums per wing (Eqs. 14-15): drag and lift magnitudes.
+    /// The paper's scalar sums per wing (Eqs. 13-14): drag and lift magnitudes.
     pub drag_n: [f64; 2],
     pub lift_n: [f64; 2],
     /// Total air force on both wings, fuselage frame (x forward, y left, z up).
@@ -50,7 +50,7 @@ pub struct Sample {
     /// Geometric angle of attack at R2, per wing.
     pub aoa_r2: [f64; 2],
     pub reynolds: f64,
-    /// The paper's pitching moments (Eq. 22), filled after the run: M_drag, M_abdomen, M_total.
+    /// The paper's pitching moments (Eq. 23), filled after the run: M_drag, M_abdomen, M_total.
     pub m_drag: f64,
     pub m_abdomen: f64,
     pub m_total: f64,
@@ -197,9 +197,9 @@ pub fn read_aero(m: &Model, world: &World, stage: &aero::Stage, sample: &mut Sam
 }
 
 /// Fills what needs neighbouring samples: theta_D'' by central differences, then the paper's
-/// pitching moments (Eq. 22), written as the paper writes them:
+/// pitching moments (Eq. 23), written as the paper writes them:
 /// M_total = F_drag (d_c - cbar/4) + m2 (g cos theta_D + d5 theta_D'') d5, with F_drag
-/// positive when the wing moves up (the paper's sign, Eq. 2-3: positive with F1 upward), so
+/// positive when the wing moves up (the sign of Eq. 8: positive with F1 upward), so
 /// F_drag = -(the drag's body-z component).
 pub fn finish(m: &Model, samples: &mut [Sample]) {
     let n = samples.len();

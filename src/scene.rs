@@ -225,7 +225,7 @@ pub struct Fuselage {
     /// Length of the square carbon rod.
     pub rod_length_mm: f64,
     /// Centre of mass behind the foremost point (Table III's d_c): the lever of the paper's
-    /// pitching moment, Eq. (22), and the target of `com_behind_nose_mm`.
+    /// pitching moment, Eq. (23), and the target of `com_behind_nose_mm`.
     pub dc_mm: f64,
     /// Centre of mass of the fuselage body (rod, posts, hooks, markers and the band's mass)
     /// behind the nose.
@@ -266,7 +266,7 @@ pub struct Aero {
     pub aoa: AoaMode,
     pub paper_aoa_deg: f64,
     /// Reference speed of Re = cbar U_ref / nu. Absent: U_ref = f l from the running stroke
-    /// (Eq. 17), the distance the point at R2 travels per cycle times the frequency.
+    /// (Eq. 12), the distance the point at R2 travels per cycle times the frequency.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub u_ref_m_s: Option<f64>,
     /// Uniform wind in the world frame.

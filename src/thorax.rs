@@ -15,7 +15,7 @@ pub fn tergum_height(l1: f64, l2: f64, l3: f64, d1: f64) -> f64 {
     l2 * theta_rest(l1, l2, l3, d1).sin()
 }
 
-/// Eq. (6) with delta = arcsin((l1 cos(theta_a) - l3 + d1) / l2): slider rise x for a wing-base
+/// Eq. (5) with delta = arcsin((l1 cos(theta_a) - l3 + d1) / l2): slider rise x for a wing-base
 /// angle theta_a. `None` where the wall cannot reach.
 pub fn x_of_theta_a(theta_a: f64, l1: f64, l2: f64, l3: f64, d1: f64) -> Option<f64> {
     let s = (l1 * theta_a.cos() - l3 + d1) / l2;
@@ -26,7 +26,7 @@ pub fn x_of_theta_a(theta_a: f64, l1: f64, l2: f64, l3: f64, d1: f64) -> Option<
     Some(tergum_height(l1, l2, l3, d1) - l2 * delta.cos() + l1 * theta_a.sin())
 }
 
-/// The inverse of Eq. (6): the wing-base angle theta_a for a slider rise x, on the branch
+/// The inverse of Eq. (5): the wing-base angle theta_a for a slider rise x, on the branch
 /// through theta_a = 0 at x = 0. `None` where the linkage cannot close.
 pub fn theta_a_of_x(x: f64, l1: f64, l2: f64, l3: f64, d1: f64) -> Option<f64> {
     // |B - C| = l2 with B = A + l1 (cos, sin), C = (l3, x): u cos + v sin = w.
@@ -41,7 +41,7 @@ pub fn theta_a_of_x(x: f64, l1: f64, l2: f64, l3: f64, d1: f64) -> Option<f64> {
     Some((theta + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI)
 }
 
-/// Eq. (8)-(9): the signed deflections (theta_b, theta_c) of the hinges B and C for a
+/// Eqs. (6)-(7): the signed deflections (theta_b, theta_c) of the hinges B and C for a
 /// wing-base angle theta_a (the paper writes their magnitudes).
 pub fn hinge_deflections(theta_a: f64, l1: f64, l2: f64, l3: f64, d1: f64) -> Option<(f64, f64)> {
     let s = (l1 * theta_a.cos() - l3 + d1) / l2;

@@ -49,9 +49,9 @@ fn coefficients_follow_the_papers_laws() {
 }
 
 /// A rigid flat wing turning at constant rate about the flapping axis, the angle of attack
-/// held (the paper's mode): each strip's drag is 1/2 rho C_D c (r w)^2 dr (Eq. 14), and with 80
+/// held (the paper's mode): each strip's drag is 1/2 rho C_D c (r w)^2 dr (Eq. 13), and with 80
 /// strips the sums reach the planform integrals 1/2 rho C_D w^2 int c r^2 dr (force) and
-/// int c r^3 dr (moment, Eq. 16) within 0.1 %.
+/// int c r^3 dr (moment, Eq. 17) within 0.1 %.
 #[test]
 fn rotating_flat_wing_matches_the_analytic_integral() {
     let coeffs = Coefficients::at(1e4);
@@ -149,7 +149,7 @@ fn directions_on_up_and_downstroke_and_a_pitched_chord() {
             total.dot(frame.normal) * sign > 0.0,
             "pushes away from the air's side"
         );
-        // Magnitudes: Eqs. (14)-(15) at 70 deg.
+        // Magnitudes: Eqs. (13)-(14) at 70 deg.
         let q = 0.5 * RHO * 16.0 * 1e-3;
         let a = 70f64.to_radians();
         assert!((f.drag.length() - q * c.drag(a)).abs() < 1e-12);
