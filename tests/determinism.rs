@@ -1,8 +1,7 @@
 //! The same scene and settings give the same bytes: two runs of the binary, identical CSVs
 //! and identical `--json` metrics apart from the wall-clock fields.
 //!
-//! Not yet covered (the commands do not exist yet): the free-flight scene, and sweeps and
-//! compares with 1 and 2 `--jobs`.
+//! Not yet covered (the commands do not exist yet): sweeps and compares with 1 and 2 `--jobs`.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -75,13 +74,13 @@ fn the_undulating_bench_twice_gives_identical_outputs() {
     );
 }
 
-/// The unclamped robot (no free-flight scene yet: the fuselage simply falls, flapping).
+/// The free-flight scene, released with the trial's speed and pitch rate.
 #[test]
-fn the_unclamped_robot_twice_gives_identical_outputs() {
+fn the_undulating_flight_twice_gives_identical_outputs() {
     twice(
-        "unclamped",
-        "scenes/bench-undulating.toml",
-        &["fuselage.clamped=false"],
-        "bench-undulating",
+        "flight",
+        "scenes/flight-undulating.toml",
+        &[],
+        "flight-undulating",
     );
 }
