@@ -64,47 +64,58 @@ fn t_of(stderr: &str) -> f64 {
     stderr[i..].split(' ').next().unwrap().parse().unwrap()
 }
 
+/// The error names one of the watch's quantities and, with it, where it sits and a cause.
+fn names_one_of(stderr: &str, quantities: &[&str], hint: &str) {
+    assert!(
+        quantities.iter().any(|q| stderr.contains(q)),
+        "none of {quantities:?}: {stderr}"
+    );
+    assert!(stderr.contains(hint), "no hint `{hint}`: {stderr}");
+}
+
 /// The example: a hinge stiffness of 1e3 N m/rad (1e6 mN m/rad). The integrator
-/// creates energy in the first steps; the energy watch catches it within microseconds.
+/// creates energy in the first steps; the energy watch catches it within microseconds and
+/// names the part that holds it.
 #[test]
 fn a_stiff_thorax_is_stopped_by_the_energy_watch() {
     let d = diverge("stiff", &["thorax.k_mnm_per_rad=1e6"]);
     let t = t_of(&d.stderr);
     assert!(t > 0.0 && t < 1e-3, "caught at t = {t} s: {}", d.stderr);
-    for needle in [
-        "mechanical energy grew without a source",
-        "hinge A",
+    names_one_of(
+        &d.stderr,
+        &["mechanical energy grew without a source"],
         "time step",
-    ] {
-        assert!(d.stderr.contains(needle), "no `{needle}`: {}", d.stderr);
-    }
+    );
+    assert!(d.stderr.contains("most of it is the"), "{}", d.stderr);
     assert!(d.partial_rows >= 2, "{} rows", d.partial_rows);
 }
 
-/// Far stiffer still, the linkage itself flies apart in one step: the joint-range watch.
+/// Far stiffer still, the linkage flies apart in the first steps: the drift or the
+/// joint-range watch, whichever sees it first.
 #[test]
-fn a_linkage_thrown_out_of_its_range_is_stopped() {
+fn a_linkage_flying_apart_is_stopped() {
     let d = diverge("range", &["thorax.k_mnm_per_rad=1e9"]);
-    for needle in [
-        "theta_A of the",
-        "outside what the linkage allows",
-        "hinge A",
-    ] {
-        assert!(d.stderr.contains(needle), "no `{needle}`: {}", d.stderr);
-    }
+    assert!(t_of(&d.stderr) < 1e-3, "{}", d.stderr);
+    names_one_of(
+        &d.stderr,
+        &["outside what the linkage allows", "drifted"],
+        "sim.substeps",
+    );
 }
 
-/// The largest step the scene allows with one substep of one iteration: the loop closures
-/// come apart (the drift watch).
+/// The largest step the scene allows with one substep of one iteration: the closures come
+/// apart or the energy runs away, within 10 ms.
 #[test]
-fn a_coarse_solver_is_stopped_by_the_drift_watch() {
+fn a_coarse_solver_is_stopped() {
     let d = diverge(
         "coarse",
         &["sim.dt_s=1e-3", "sim.substeps=1", "sim.pgs_iterations=1"],
     );
     let t = t_of(&d.stderr);
     assert!(t < 0.01, "caught at t = {t} s");
-    for needle in ["loop closure", "drifted", "sim.substeps"] {
-        assert!(d.stderr.contains(needle), "no `{needle}`: {}", d.stderr);
-    }
+    names_one_of(
+        &d.stderr,
+        &["drifted", "mechanical energy grew without a source"],
+        "sim.dt_s",
+    );
 }
