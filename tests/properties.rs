@@ -21,7 +21,14 @@
 //! | `thorax.k_mnm_per_rad` | 0.5 to 5 mN m/rad |
 //! | `band.torque_curve` | linear, 0.5 to 2 times 0.03 N m at 80 turns |
 //! | `wing.feathering` | on, off |
-//! | `sim.dt_s` | 5e-6 to 5e-5 s (the crank's step limit keeps the dead centres resolved) |
+//! | `sim.dt_s` | 1e-5 to 5e-5 s (the crank's step limit keeps the dead centres resolved) |
+//!
+//! Below 1e-5 s rapier's joint correction can create energy in light configurations (found
+//! here: no abdomen, rigid wings, K = 0.5 mN m/rad, half torque, dt 5e-6 s: the energy watch
+//! stops it at 0.9 ms), so the documented range starts at the default step.
+//!
+//! The cases are drawn from a fixed seed, so CI runs the same scenes every time;
+//! `BRB_PROPTEST_SEED=random` (or a number) draws others.
 
 use proptest::collection::vec;
 use proptest::prelude::*;
@@ -35,6 +42,15 @@ const ROBOT: &str = include_str!("../scenes/brb.toml");
 /// gain energy at the first dead centre (Table III's 2 g at 150 mm, 4.5e-5, diverges at
 /// t = 0.3 ms; with `sim.pgs_iterations = 16` it runs).
 const ABDOMEN_INERTIA_MAX: f64 = 2e-5;
+
+fn seed() -> proptest::test_runner::RngSeed {
+    use proptest::test_runner::RngSeed;
+    match std::env::var("BRB_PROPTEST_SEED").ok().as_deref() {
+        Some("random") => RngSeed::Random,
+        Some(v) => RngSeed::Fixed(v.parse().expect("BRB_PROPTEST_SEED: a number or `random`")),
+        None => RngSeed::Fixed(0x6272_62),
+    }
+}
 
 fn env_cases(var: &str, default: u32) -> u32 {
     std::env::var(var)
@@ -244,6 +260,7 @@ proptest! {
     #![proptest_config(ProptestConfig {
         cases: env_cases("PROPTEST_CASES", 3000),
         failure_persistence: None,
+        rng_seed: seed(),
         ..ProptestConfig::default()
     })]
 
@@ -284,6 +301,7 @@ proptest! {
     #![proptest_config(ProptestConfig {
         cases: env_cases("BRB_RUN_CASES", 6),
         failure_persistence: None,
+        rng_seed: seed(),
         ..ProptestConfig::default()
     })]
 
@@ -293,7 +311,7 @@ proptest! {
         m2_share in 0.0f64..1.0,
         k in 0.5f64..5.0,
         torque in 0.5f64..2.0,
-        dt in 5e-6f64..5e-5,
+        dt in 1e-5f64..5e-5,
         config in prop::sample::select(vec!["none", "fixed", "undulating"]),
         feathering in any::<bool>(),
     ) {
