@@ -41,6 +41,24 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// The paper's clamped-bench analyses (Figs. theta, amended, moment): runs the bench
+    /// variants in parallel, writes tables, JSON, PNG plots and CSVs to DIR.
+    BenchStudy {
+        #[arg(long, default_value = "out/bench-study")]
+        out: PathBuf,
+        /// Simulated time per run, s (overrides sim.duration_s).
+        #[arg(long)]
+        duration: Option<f64>,
+        /// Override a scene value in every run (each variant's own overrides come after).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Runs in parallel (default: one per core).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Folder with the bench scenes.
+        #[arg(long, default_value = "scenes")]
+        scenes: PathBuf,
+    },
 }
 
 fn main() -> ExitCode {
@@ -93,6 +111,32 @@ fn execute(command: Command) -> Result<(), CliError> {
                         println!("wrote {}", p.display());
                     }
                 }
+            }
+            Ok(())
+        }
+        Command::BenchStudy {
+            out,
+            duration,
+            set,
+            jobs,
+            scenes,
+        } => {
+            if jobs == Some(0) {
+                return Err(CliError::Usage(
+                    "--jobs 0: at least one run at a time".into(),
+                ));
+            }
+            let opts = brb::study::StudyOptions {
+                out: out.clone(),
+                scenes,
+                duration,
+                sets: set,
+                jobs,
+                ..Default::default()
+            };
+            let report = brb::study::run(&opts)?;
+            for f in &report.files {
+                println!("wrote {}", out.join(f).display());
             }
             Ok(())
         }

@@ -43,6 +43,9 @@ pub const COLUMNS: &[(&str, fn(&Sample) -> f64)] = &[
     ("aero_work_j", |s| s.aero_work),
     ("loss_work_j", |s| s.loss_work),
     ("loop_drift_um", |s| s.loop_drift * 1e6),
+    ("slider_f1_n", |s| s.slider_f1),
+    ("slider_f2_n", |s| s.slider_f2),
+    ("slider_f3_n", |s| s.slider_f3),
 ];
 
 /// The CSV header line.

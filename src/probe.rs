@@ -36,6 +36,12 @@ pub struct Sample {
     pub loss_work: f64,
     /// Largest loop-closure drift over the closures.
     pub loop_drift: f64,
+    /// Vertical forces on the slider D over the last step (Fig. amended b), body z up:
+    /// F1 from the connecting rod, F2 from the abdomen's front hinge (0 without an undulating
+    /// abdomen), F3 = F1 + F2.
+    pub slider_f1: f64,
+    pub slider_f2: f64,
+    pub slider_f3: f64,
     /// The air's moment about each flapping hinge A (the paper's M_Fdrag, Eq. 16).
     pub aero_moment: [f64; 2],
     /// The paper's scalar sums per wing (Eqs. 14-15): drag and lift magnitudes.
@@ -146,6 +152,25 @@ pub fn read(m: &Model, world: &World, sample: &mut Sample) {
         .iter()
         .map(|c| c.drift(bodies))
         .fold(0.0, f64::max);
+    let [f1, f2] = slider_forces(world);
+    sample.slider_f1 = f1;
+    sample.slider_f2 = f2;
+    sample.slider_f3 = f1 + f2;
+}
+
+/// The vertical (body z) forces on the slider over the last step: [F1 from the connecting rod
+/// (closure `rod_slider`), F2 from the abdomen's front hinge (closure `abdomen_slot`, 0 where
+/// there is none)].
+pub fn slider_forces(world: &World) -> [f64; 2] {
+    let up = *world.bodies()[world.fuselage].rotation() * Vector::Z;
+    ["rod_slider", "abdomen_slot"].map(|name| {
+        world
+            .closures
+            .iter()
+            .find(|c| c.name == name && c.body2 == world.slider)
+            .map(|c| c.force_on_body2(&world.physics).dot(up))
+            .unwrap_or(0.0)
+    })
 }
 
 /// The robot's centre of mass, world frame.

@@ -89,6 +89,8 @@ pub struct Closure {
     pub frame1: Pose,
     pub anchor2: Vector,
     pub locked: [bool; 3],
+    /// The rapier impulse joint that closes the loop.
+    pub joint: ImpulseJointHandle,
 }
 
 impl Closure {
@@ -104,6 +106,26 @@ impl Closure {
             }
         }
         sq.sqrt()
+    }
+
+    /// The force the closure put on `body2` over the last step, world frame, newtons.
+    ///
+    /// rapier keeps in `ImpulseJoint::impulses` the impulse of the last substep only: a loop
+    /// closure inside a multibody is a generic joint constraint, rebuilt with zero impulse at
+    /// every substep and written back once after the last one (rapier 0.36,
+    /// `solver/staged_island_solver/worker.rs`). The rows lie along frame 1's axes, and the
+    /// impulse acts on body 1 with its sign and on body 2 against it. The force is therefore
+    /// minus the impulse, rotated by frame 1, over the substep `dt / substeps`
+    /// (`tests/study.rs` checks the scaling on the crank's and the abdomen's work balances).
+    pub fn force_on_body2(&self, physics: &PhysicsWorld) -> Vector {
+        let Some(joint) = physics.impulse_joints.get(self.joint) else {
+            return Vector::ZERO;
+        };
+        let ip = &physics.integration_parameters;
+        let substep = ip.dt / ip.num_solver_iterations.max(1) as f64;
+        let i = joint.impulses;
+        let frame1 = *physics.bodies[self.body1].position() * self.frame1;
+        -(frame1.rotation * Vector::new(i[0], i[1], i[2])) / substep
     }
 }
 
@@ -338,7 +360,8 @@ impl<'a> Builder<'a> {
             .local_frame1(f1)
             .local_frame2(f2)
             .build();
-        self.physics
+        let joint = self
+            .physics
             .impulse_joints
             .insert(body1, body2, joint, true);
         self.closures.push(Closure {
@@ -348,6 +371,7 @@ impl<'a> Builder<'a> {
             frame1: f1,
             anchor2: f2.translation,
             locked,
+            joint,
         });
     }
 
