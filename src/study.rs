@@ -5,10 +5,10 @@
 //! 1000` and a flat `band.torque_curve` at the variant's torque (the band's fitted viscous loss
 //! stays). The variants:
 //! - `bench-fixed` at each torque of the sweep (Fig. theta a);
-//! - `bench-fixed` at the reference torque without the thorax's flexure hinges: Eq. (10)'s
+//! - `bench-fixed` at the reference torque without the thorax's flexure hinges: Eq. (8)'s
 //!   stiffness term K (theta_A + theta_B + theta_C) is the three TPU hinges A, B and C, which
 //!   share `thorax.k_mnm_per_rad`, so that is set to 0 (Fig. theta b). The abdomen's hinge is
-//!   not in Eq. (10) and a fixed abdomen has none;
+//!   not in Eq. (8) and a fixed abdomen has none;
 //! - `bench-undulating` at the reference torque, against `bench-fixed` (Fig. amended, moment);
 //! - `bench-fixed` at the reference torque with `aero.aoa = "paper"` (the paper's model holds
 //!   the angle of attack at 70 deg).
