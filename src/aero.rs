@@ -30,6 +30,8 @@ pub struct Coefficients {
 }
 
 impl Coefficients {
+    // Lee et al.'s fitted 3.14 is their coefficient, not pi.
+    #[allow(clippy::approx_constant)]
     pub fn at(re: f64) -> Self {
         let re = re.max(RE_MIN);
         Coefficients {

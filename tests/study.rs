@@ -112,7 +112,7 @@ fn bench_study_writes_its_tables_and_plots() {
     let _ = std::fs::remove_dir_all(&out);
     let opts = brb::study::StudyOptions {
         out: out.clone(),
-        duration: Some(0.12),
+        duration: Some(0.2),
         torques: vec![0.02, 0.04],
         jobs: Some(2),
         progress: false,
