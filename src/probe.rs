@@ -91,17 +91,25 @@ pub fn kinetic_energy(world: &World) -> f64 {
     world
         .bodies
         .iter()
-        .map(|h| {
-            let rb = &bodies[*h];
-            if !rb.is_dynamic() {
-                return 0.0;
-            }
-            let mp = &rb.mass_properties().local_mprops;
-            let w_local = rb.rotation().inverse() * rb.angvel();
-            let iw = mp.reconstruct_inertia_matrix() * w_local;
-            0.5 * rb.mass() * rb.linvel().length_squared() + 0.5 * w_local.dot(iw)
-        })
+        .map(|h| body_kinetic_energy(&bodies[*h]))
         .sum()
+}
+
+/// One body's kinetic energy (zero for a fixed body).
+pub fn body_kinetic_energy(rb: &RigidBody) -> f64 {
+    if !rb.is_dynamic() {
+        return 0.0;
+    }
+    let mp = &rb.mass_properties().local_mprops;
+    let w_local = rb.rotation().inverse() * rb.angvel();
+    let iw = mp.reconstruct_inertia_matrix() * w_local;
+    0.5 * rb.mass() * rb.linvel().length_squared() + 0.5 * w_local.dot(iw)
+}
+
+/// Energy stored in a hinge's spring.
+pub fn spring_energy(h: &crate::world::Hinge, bodies: &RigidBodySet) -> f64 {
+    let d = h.deflection(bodies);
+    0.5 * h.k * d * d
 }
 
 /// Gravitational potential energy, zero at the world origin's height.
@@ -123,12 +131,7 @@ pub fn read(m: &Model, world: &World, sample: &mut Sample) {
     sample.slider = fus
         .inverse_transform_point(bodies[world.slider].translation())
         .z;
-    let mut spring = 0.0;
-    for h in &world.hinges {
-        let d = h.deflection(bodies);
-        spring += 0.5 * h.k * d * d;
-    }
-    sample.spring_potential = spring;
+    sample.spring_potential = world.hinges.iter().map(|h| spring_energy(h, bodies)).sum();
     for (i, side) in world.sides.iter().enumerate() {
         let find = |name, child| world.hinge_deflection(name, child);
         sample.theta_a[i] = find("A", side.wing_base);

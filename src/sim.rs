@@ -314,15 +314,14 @@ impl<'m> Simulation<'m> {
         for h in &world.bodies {
             let rb = &bodies[*h];
             if rb.is_dynamic() {
-                let e = body_kinetic_energy(rb, &body_mass_properties(rb));
+                let e = probe::body_kinetic_energy(rb);
                 if e > culprit.0 {
                     culprit = (e, format!("kinetic energy of the {}", self.body_name(*h)));
                 }
             }
         }
         for h in &world.hinges {
-            let d = h.deflection(bodies);
-            let e = 0.5 * h.k * d * d;
+            let e = probe::spring_energy(h, bodies);
             if e > culprit.0 {
                 culprit = (e, format!("spring energy of {}", self.hinge_name(h)));
             }
@@ -342,31 +341,17 @@ impl<'m> Simulation<'m> {
         })
     }
 
-    /// Kinetic, gravitational and spring energy, counted as the probes count them but from
-    /// the bodies' own mass properties, which rapier only copies into place at the first
-    /// step (before it the probes read zero mass and so zero gravitational energy).
+    /// Kinetic, gravitational and spring energy, as the probes count them.
     fn energy(&self) -> [f64; 3] {
-        let world = &self.world;
-        let bodies = world.bodies();
-        let g = self.model.sim.gravity;
-        let (mut kinetic, mut gravity) = (0.0, 0.0);
-        for h in &world.bodies {
-            let rb = &bodies[*h];
-            if rb.is_dynamic() {
-                let mp = body_mass_properties(rb);
-                kinetic += body_kinetic_energy(rb, &mp);
-                gravity += mp.mass() * g * rb.position().transform_point(mp.local_com).z;
-            }
-        }
-        let spring = world
-            .hinges
-            .iter()
-            .map(|h| {
-                let d = h.deflection(bodies);
-                0.5 * h.k * d * d
-            })
-            .sum();
-        [kinetic, gravity, spring]
+        let w = &self.world;
+        [
+            probe::kinetic_energy(w),
+            probe::gravity_potential(w, self.model.sim.gravity),
+            w.hinges
+                .iter()
+                .map(|h| probe::spring_energy(h, w.bodies()))
+                .sum(),
+        ]
     }
 
     /// A hinge's name and side for messages.
@@ -498,29 +483,6 @@ impl Watch {
         }
         w
     }
-}
-
-/// A body's mass properties: rapier's, or before the first step (when rapier has not yet
-/// set them) the ones the builder gave it.
-fn body_mass_properties(rb: &RigidBody) -> MassProperties {
-    let mp = &rb.mass_properties();
-    if mp.local_mprops.inv_mass > 0.0 {
-        return mp.local_mprops;
-    }
-    match mp.additional_local_mprops.as_deref() {
-        Some(RigidBodyAdditionalMassProps::MassProps(p)) => *p,
-        Some(RigidBodyAdditionalMassProps::Mass(m)) => {
-            MassProperties::new(Vector::ZERO, *m, Vector::ZERO)
-        }
-        None => mp.local_mprops,
-    }
-}
-
-/// One body's kinetic energy, as [`probe::kinetic_energy`] counts it.
-fn body_kinetic_energy(rb: &RigidBody, mp: &MassProperties) -> f64 {
-    let w_local = rb.rotation().inverse() * rb.angvel();
-    let iw = mp.reconstruct_inertia_matrix() * w_local;
-    0.5 * mp.mass() * rb.linvel().length_squared() + 0.5 * w_local.dot(iw)
 }
 
 /// The samples of a run and the number of steps it took.
