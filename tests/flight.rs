@@ -109,11 +109,8 @@ fn passive_robot_falls_at_g_until_it_touches_the_floor() {
     assert!(last.com[2] > 0.0 && last.com[2] < 0.1);
 }
 
-/// A mirror-symmetric robot in still air: the wings stay mirror images. It does roll, slowly, against the crank: the crank and the band's twist turn about
-/// the body's x axis, and their angular momentum is given back by the rest of the robot (a
-/// rubber-powered model's torque roll), so roll is bounded here, not zero.
-#[test]
-fn symmetric_robot_keeps_its_wings_mirrored() {
+/// 0.2 s of flight in still air, released without a pitch rate.
+fn still_air_release() -> brb::sim::Run {
     let m = model(
         FLIGHT,
         &[
@@ -122,7 +119,16 @@ fn symmetric_robot_keeps_its_wings_mirrored() {
             "flight.release_pitch_rate_deg_s=0",
         ],
     );
-    let r = run(&m);
+    run(&m)
+}
+
+/// A mirror-symmetric robot in still air: the wings stay mirror images. It does roll,
+/// slowly, against the crank: the crank and the band's twist turn about
+/// the body's x axis, and their angular momentum is given back by the rest of the robot (a
+/// rubber-powered model's torque roll), so roll is bounded here, not zero.
+#[test]
+fn symmetric_robot_keeps_its_wings_mirrored() {
+    let r = still_air_release();
     let max = |f: &dyn Fn(&brb::probe::Sample) -> f64| {
         r.samples.iter().map(f).fold(0.0, f64::max).to_degrees()
     };
@@ -138,15 +144,7 @@ fn symmetric_robot_keeps_its_wings_mirrored() {
 #[test]
 #[ignore = "fails: 0.2 deg of yaw after 0.2 s, from the same momentum error of the free multibody (issue 4 note)"]
 fn symmetric_robot_does_not_yaw() {
-    let m = model(
-        FLIGHT,
-        &[
-            "sim.duration_s=0.2",
-            "sim.dt_s=5e-5",
-            "flight.release_pitch_rate_deg_s=0",
-        ],
-    );
-    let r = run(&m);
+    let r = still_air_release();
     let yaw = r
         .samples
         .iter()
