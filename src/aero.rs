@@ -6,7 +6,9 @@
 //!   point, from the wing body's actual linear and angular velocity (flapping, feathering and
 //!   body motion all count), minus the spanwise component. Drag (Eq. 13) lies along that
 //!   air, lift (Eq. 14) perpendicular to it in the chord plane, with Lee et al.'s
-//!   coefficients (Eqs. 19-20) at the running Reynolds number (Eq. 12).
+//!   coefficients (Eqs. 19-20) at the running Reynolds number (Eq. 12). The force acts at
+//!   the strip's centre of pressure: the paper's quarter chord, or aft of it at high angles
+//!   of attack as measured on revolving wings (`aero.centre_of_pressure`).
 //! - `quadratic`: the lumped drag moment `-c theta_A'|theta_A'|` on each flapping hinge, for
 //!   testing the mechanism on its own.
 //!
@@ -14,7 +16,7 @@
 
 use crate::model::{Model, Strip};
 use crate::rapier::prelude::*;
-use crate::scene::{AeroModel, AoaMode};
+use crate::scene::{AeroModel, AoaMode, CentreOfPressure};
 use crate::world::World;
 use crate::{model::WingModel, wing};
 
@@ -53,7 +55,7 @@ impl Coefficients {
 /// The air's force on one strip.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct StripForce {
-    /// Quarter-chord point, world frame.
+    /// Point of action, world frame: the centre of pressure (`aero.centre_of_pressure`).
     pub point: Vector,
     pub drag: Vector,
     pub lift: Vector,
@@ -229,7 +231,10 @@ impl Stage {
                     &coeffs,
                     fixed_alpha,
                 );
-                f.point = p;
+                // The centre of pressure follows the angle the coefficients were taken at.
+                let alpha = fixed_alpha.unwrap_or(f.alpha);
+                let aft = centre_of_pressure_aft_of_quarter_chord(a.centre_of_pressure, alpha);
+                f.point = p + frame.chord * (aft * strip.chord);
                 loads.drag += f.drag;
                 loads.lift += f.lift;
                 loads.drag_n += f.drag.length();
@@ -267,6 +272,15 @@ pub fn wing_frame(w: &WingModel, sign: f64, rot: &Rotation) -> StripFrame {
         span: *rot * wing::spar_dir(w, sign),
         chord: *rot * -Vector::X,
         normal: *rot * wing::normal_dir(w, sign),
+    }
+}
+
+/// How far behind the quarter chord a strip's force acts, as a fraction of its chord, at
+/// angle of attack `alpha` in [0, pi/2].
+pub fn centre_of_pressure_aft_of_quarter_chord(cp: CentreOfPressure, alpha: f64) -> f64 {
+    match cp {
+        CentreOfPressure::QuarterChord => 0.0,
+        CentreOfPressure::Dickinson => 0.05 + 0.82 * alpha / std::f64::consts::PI - 0.25,
     }
 }
 

@@ -54,7 +54,7 @@ impl Ground {
 /// trailing-edge corners, the abdomen's end.
 pub fn extremities(m: &Model, world: &World) -> Vec<(&'static str, Vector)> {
     let b = world.bodies();
-    let fus = b[world.fuselage].position();
+    let fus = world.frame();
     let f = &m.fuselage;
     let z = -m.crank.d2;
     let mut out = vec![

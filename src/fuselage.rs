@@ -9,13 +9,23 @@ use crate::world::Builder;
 /// Cross-section of the square carbon rod (estimated: a 3 mm square tube).
 const ROD_SIDE: f64 = 3e-3;
 
-/// The fuselage's mass properties in the body frame: the rod's parts and the band, each a
-/// uniform bar along x, about their common centre of mass `fuselage.com_behind_nose_mm`
+/// The fuselage body's own centre of mass in the robot frame: `fuselage.com_behind_nose_mm`
 /// behind the nose (fitted so the whole robot's centre of mass lies at Table III's d_c).
+///
+/// The rapier body's origin sits there, not at the robot frame's origin: rapier 0.36 moves a
+/// free multibody root's origin with the velocity it treats as its centre of mass's, so an
+/// offset between the two makes the centre of mass drift by w x offset (3.7 mm in 70 ms at
+/// the release pitch rate) and breaks free fall and momentum (tests/flight.rs).
+pub fn centre(m: &Model) -> Vector {
+    let f = &m.fuselage;
+    Vector::new(f.nose_x - f.com_behind_nose, 0.0, -m.crank.d2)
+}
+
+/// The fuselage's mass properties about its own centre of mass: the rod's parts and the
+/// band, each a uniform bar along x.
 pub fn mass_properties(m: &Model) -> MassProperties {
     let f = &m.fuselage;
     let mass = f.mass + f.band_mass;
-    let centre = Vector::new(f.nose_x - f.com_behind_nose, 0.0, -m.crank.d2);
     let bar = |mass: f64, length: f64| {
         box_inertia(
             mass,
@@ -24,17 +34,17 @@ pub fn mass_properties(m: &Model) -> MassProperties {
         )
     };
     let inertia = bar(f.mass, f.rod_length) + bar(f.band_mass, f.band_length);
-    crate::model::mass_properties(centre, mass, inertia)
+    crate::model::mass_properties(Vector::ZERO, mass, inertia)
 }
 
-/// Inserts the fuselage at `base`.
+/// Inserts the fuselage with the robot frame at `base`.
 pub fn build(m: &Model, base: Pose, b: &mut Builder) -> RigidBodyHandle {
     let body = if m.fuselage.clamped {
         RigidBodyBuilder::fixed()
     } else {
         RigidBodyBuilder::dynamic()
     }
-    .pose(base)
+    .pose(base * Pose::from_translation(centre(m)))
     .additional_mass_properties(mass_properties(m))
     .can_sleep(false)
     .build();

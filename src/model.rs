@@ -7,7 +7,8 @@
 
 use crate::rapier::prelude::{MassProperties, Matrix, Vector};
 use crate::scene::{
-    AbdomenConfig, AeroModel, AoaMode, LoadedScene, Scene, SceneError, SliderLayout,
+    AbdomenConfig, AeroModel, AoaMode, CentreOfPressure, LoadedScene, Scene, SceneError,
+    SliderLayout,
 };
 use crate::thorax;
 
@@ -236,6 +237,7 @@ pub struct AeroParams {
     pub strips: Vec<Strip>,
     pub aoa: AoaMode,
     pub paper_aoa: f64,
+    pub centre_of_pressure: CentreOfPressure,
     /// Fixed U_ref of Re, or `None` for the running f l.
     pub u_ref: Option<f64>,
     /// Uniform wind, world frame.
@@ -356,6 +358,7 @@ impl Model {
             strips: strips(&wing, s.aero.strips),
             aoa: s.aero.aoa,
             paper_aoa: s.aero.paper_aoa_deg.to_radians(),
+            centre_of_pressure: s.aero.centre_of_pressure,
             u_ref: s.aero.u_ref_m_s,
             wind: Vector::from_array(s.aero.wind_m_s),
         };

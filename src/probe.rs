@@ -127,7 +127,7 @@ pub fn gravity_potential(world: &World, g: f64) -> f64 {
 /// drag work) and the crank's unwrapped angle are kept by the simulation.
 pub fn read(m: &Model, world: &World, sample: &mut Sample) {
     let bodies = world.bodies();
-    let fus = bodies[world.fuselage].position();
+    let fus = world.frame();
     sample.slider = fus
         .inverse_transform_point(bodies[world.slider].translation())
         .z;

@@ -114,6 +114,19 @@ pub enum AoaMode {
     Paper,
 }
 
+/// Where along each strip's chord the blade-element force acts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CentreOfPressure {
+    /// A quarter chord behind the leading edge, as the paper takes it (Eq. 23, after Sun).
+    #[default]
+    QuarterChord,
+    /// Moving aft with the angle of attack, x_cp / c = 0.05 + 0.82 alpha / pi, as measured on
+    /// revolving wings by Dickinson et al. (1999) and used for passive pitching by Whitney
+    /// and Wood (2010): a quarter chord at 47 deg, 0.37 c at 70 deg.
+    Dickinson,
+}
+
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Thorax {
@@ -265,6 +278,9 @@ pub struct Aero {
     /// Blade elements: angle of attack from the geometry or held at the paper's value.
     pub aoa: AoaMode,
     pub paper_aoa_deg: f64,
+    /// Blade elements: chordwise point of action of each strip's force.
+    #[serde(default)]
+    pub centre_of_pressure: CentreOfPressure,
     /// Reference speed of Re = cbar U_ref / nu. Absent: U_ref = f l from the running stroke
     /// (Eq. 12), the distance the point at R2 travels per cycle times the frequency.
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -225,7 +225,7 @@ impl<'m> Simulation<'m> {
                 ANGLE_SLACK,
             )?;
         }
-        let fus = bodies[world.fuselage].position();
+        let fus = world.frame();
         let rise = fus
             .inverse_transform_point(bodies[world.slider].translation())
             .z;

@@ -145,6 +145,8 @@ pub struct World {
     pub bodies: Vec<RigidBodyHandle>,
     /// A joint of the multibody, to reach its generalized velocities.
     pub root_joint: Option<MultibodyJointHandle>,
+    /// Where the fuselage body's origin (its centre of mass) sits in the robot frame.
+    fuselage_centre: Vector,
 }
 
 /// The mechanism's configuration for one crank angle, from the exact linkage kinematics.
@@ -459,15 +461,17 @@ impl World {
             closures,
             bodies,
             root_joint,
+            fuselage_centre: fuselage::centre(model),
         })
     }
 
     /// Gives the whole robot the rigid motion of a free fuselage: velocity `v` of the
-    /// fuselage frame's origin and angular velocity `w`, world frame (no-op when clamped).
+    /// robot frame's origin and angular velocity `w`, world frame (no-op when clamped).
     pub fn set_rigid_velocity(&mut self, v: Vector, w: Vector) {
         if !self.physics.bodies[self.fuselage].is_dynamic() {
             return;
         }
+        let origin = self.frame().translation;
         let Some((mb, _)) = self
             .root_joint
             .and_then(|h| self.physics.multibody_joints.get_mut(h))
@@ -477,7 +481,6 @@ impl World {
         // A free root's six coordinates come first: the velocity of the root body's centre of
         // mass, then its angular velocity, world axes.
         let root = &self.physics.bodies[self.fuselage];
-        let origin = root.translation();
         let v_root = v + w.cross(root.center_of_mass() - origin);
         let mut q = mb.generalized_velocity_mut();
         for i in 0..3 {
@@ -490,6 +493,13 @@ impl World {
             rb.set_linvel(lin, true);
             rb.set_angvel(w, true);
         }
+    }
+
+    /// The robot frame in the world: x forward, y left, z up, origin at the slider's rest
+    /// point D; it moves with the fuselage.
+    pub fn frame(&self) -> Pose {
+        *self.physics.bodies[self.fuselage].position()
+            * Pose::from_translation(-self.fuselage_centre)
     }
 
     pub fn bodies(&self) -> &RigidBodySet {

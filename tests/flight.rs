@@ -69,7 +69,6 @@ fn free_body_conserves_momentum() {
 /// Unwound band, rigid wings, no air: the robot falls at g from its release until the first
 /// part reaches the floor, and the flight ends there.
 #[test]
-#[ignore = "fails: the free multibody's centre of mass strays ~2 mm from free fall in 64 ms while the wings' springs snap them down (issue 4 note)"]
 fn passive_robot_falls_at_g_until_it_touches_the_floor() {
     let m = model(
         FLIGHT,
@@ -105,8 +104,9 @@ fn passive_robot_falls_at_g_until_it_touches_the_floor() {
     let last = r.samples.last().unwrap();
     println!("{end:?}; centre of mass at {:.4} m", last.com[2]);
     assert!(matches!(end, brb::flight::FlightEnd::Ground { .. }));
-    // The lowest part (within a few cm of the centre of mass) is at the floor.
-    assert!(last.com[2] > 0.0 && last.com[2] < 0.1);
+    // Released pitching nose-up, it lands on its tail or abdomen: the centre of mass is then
+    // above the floor by less than the robot's reach from it (the tail, 0.2 m behind).
+    assert!(last.com[2] > 0.0 && last.com[2] < 0.2);
 }
 
 /// 0.2 s of flight in still air, released without a pitch rate.
@@ -142,7 +142,7 @@ fn symmetric_robot_keeps_its_wings_mirrored() {
 
 /// ... and it should not yaw (the crank's angular momentum lies along x).
 #[test]
-#[ignore = "fails: 0.2 deg of yaw after 0.2 s, from the same momentum error of the free multibody (issue 4 note)"]
+#[ignore = "fails: 0.27 deg of yaw after 0.2 s at dt 5e-5 s, 0.19 deg at 2.5e-5 s: an error of first order in the step that breaks the mirror symmetry (issue 4 note)"]
 fn symmetric_robot_does_not_yaw() {
     let r = still_air_release();
     let yaw = r
