@@ -24,6 +24,7 @@ pub mod scene;
 pub mod signal;
 pub mod sim;
 pub mod study;
+pub mod sweep;
 pub mod thorax;
 pub mod wing;
 pub mod world;

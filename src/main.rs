@@ -59,6 +59,42 @@ enum Command {
         #[arg(long, default_value = "scenes")]
         scenes: PathBuf,
     },
+    /// Runs one scene over a grid (or random trials) of values of its keys, in parallel:
+    /// one row of metrics per run in DIR/sweep.csv (DIR/sweep.K-of-N.csv for a shard).
+    Sweep {
+        scene: PathBuf,
+        /// A scene key and its values: N evenly spaced from START to STOP (START:STOP with
+        /// --trials). Repeat for a grid over several keys.
+        #[arg(long = "vary", value_name = "KEY=START:STOP:N", required = true)]
+        vary: Vec<String>,
+        /// Draw this many random points (uniform in each range) instead of the grid.
+        #[arg(long)]
+        trials: Option<usize>,
+        /// Seed of the random trials (default 0).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Runs in parallel (default: one per core).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Run only the K-th (1..=N) of N round-robin parts of the sweep.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+        #[arg(long, default_value = "out/sweep")]
+        out: PathBuf,
+        /// Simulated time per run, s (overrides sim.duration_s).
+        #[arg(long)]
+        duration: Option<f64>,
+        /// Override a scene value in every run.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// Joins the shards of a sweep (their CSVs) into one CSV ordered by run.
+    Merge {
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        #[arg(long, value_name = "FILE")]
+        out: PathBuf,
+    },
 }
 
 fn main() -> ExitCode {
@@ -138,6 +174,48 @@ fn execute(command: Command) -> Result<(), CliError> {
             for f in &report.files {
                 println!("wrote {}", out.join(f).display());
             }
+            Ok(())
+        }
+        Command::Sweep {
+            scene,
+            vary,
+            trials,
+            seed,
+            jobs,
+            shard,
+            out,
+            duration,
+            set,
+        } => {
+            let opts = brb::sweep::SweepOptions {
+                scene,
+                axes: vary
+                    .iter()
+                    .map(|v| brb::sweep::Axis::parse(v))
+                    .collect::<Result<_, _>>()?,
+                trials,
+                seed,
+                jobs,
+                shard: shard.as_deref().map(brb::sweep::Shard::parse).transpose()?,
+                out,
+                duration,
+                sets: set,
+                progress: true,
+            };
+            let report = brb::sweep::run(&opts)?;
+            if report.failed > 0 {
+                eprintln!(
+                    "brb: {} of {} runs failed: see the status and error columns",
+                    report.failed, report.runs
+                );
+            }
+            println!("wrote {} ({} runs)", report.csv.display(), report.runs);
+            println!("wrote {}", report.timing.display());
+            Ok(())
+        }
+        Command::Merge { inputs, out } => {
+            let runs = brb::sweep::merge(&inputs, &out)?;
+            println!("wrote {} ({runs} runs)", out.display());
             Ok(())
         }
     }

@@ -6,7 +6,7 @@ use crate::sim::Run;
 use serde::Serialize;
 
 /// Summary of a bench run. Angles in degrees and times in seconds, as the names say.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Default, Serialize)]
 pub struct Metrics {
     pub scene: String,
     /// Crank revolutions (= wing beats) per second over the last second.
