@@ -148,3 +148,20 @@ pub fn summary(m: &Metrics) -> String {
         m.real_time_factor,
     )
 }
+
+/// A progress bar over `runs` runs with the estimated time left, on stderr (indicatif draws
+/// nothing when stderr is not a terminal); hidden unless `show`.
+pub fn progress_bar(runs: usize, show: bool) -> indicatif::ProgressBar {
+    if !show {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(runs as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} runs, about {eta} left {msg}",
+        )
+        .expect("template"),
+    );
+    bar.enable_steady_tick(std::time::Duration::from_millis(500));
+    bar
+}

@@ -399,18 +399,7 @@ pub fn run(opts: &StudyOptions) -> Result<StudyReport, CliError> {
     std::fs::create_dir_all(&csv_dir)
         .map_err(|e| CliError::Run(format!("{}: cannot create: {e}", csv_dir.display())))?;
 
-    let bar = if opts.progress {
-        indicatif::ProgressBar::new(variants.len() as u64)
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} runs {msg}",
-        )
-        .expect("template"),
-    );
-    bar.enable_steady_tick(std::time::Duration::from_millis(500));
+    let bar = cli::progress_bar(variants.len(), opts.progress);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.jobs.unwrap_or(0))
         .build()

@@ -283,18 +283,7 @@ pub fn run(opts: &SweepOptions) -> Result<SweepReport, CliError> {
         .filter_map(|(i, (_, m))| m.map(|m| (i, m)))
         .collect();
 
-    let bar = if opts.progress {
-        indicatif::ProgressBar::new(models.len() as u64)
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} runs, about {eta} left",
-        )
-        .expect("template"),
-    );
-    bar.enable_steady_tick(std::time::Duration::from_millis(500));
+    let bar = cli::progress_bar(models.len(), opts.progress);
     let outcomes: Vec<Outcome> = pool.install(|| {
         models
             .par_iter()

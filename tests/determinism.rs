@@ -1,7 +1,8 @@
 //! The same scene and settings give the same bytes: two runs of the binary, identical CSVs
 //! and identical `--json` metrics apart from the wall-clock fields.
 //!
-//! Not yet covered (the commands do not exist yet): sweeps and compares with 1 and 2 `--jobs`.
+//! Sweeps with 1 and 2 `--jobs` (and their merged shards): `tests/sweep.rs`. Not yet covered
+//! (the command does not exist yet): compares.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
