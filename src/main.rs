@@ -191,7 +191,8 @@ fn execute(command: Command) -> Result<(), CliError> {
                 scene,
                 axes: vary
                     .iter()
-                    .map(|v| brb::sweep::Axis::parse(v))
+                    .map(String::as_str)
+                    .map(brb::sweep::Axis::parse)
                     .collect::<Result<_, _>>()?,
                 trials,
                 seed,

@@ -254,41 +254,38 @@ pub fn run(opts: &SweepOptions) -> Result<SweepReport, CliError> {
         .build()
         .map_err(|e| CliError::Run(e.to_string()))?;
     let total = points.len();
-    let owned = |i: usize| opts.shard.is_none_or(|s| s.owns(i));
+    let load = |i: usize| {
+        let mut sets = opts.sets.clone();
+        sets.extend(assignments(&opts.axes, &points[i]));
+        cli::load_model(&opts.scene, &sets, opts.duration).map_err(|e| {
+            CliError::Usage(format!(
+                "sweep run {i} ({}): {e}",
+                assignments(&opts.axes, &points[i]).join(", ")
+            ))
+        })
+    };
     // Every point is compiled before anything runs, so a bad value writes nothing; the
-    // first bad one in run order is reported whatever the threads do.
-    let compiled: Vec<Result<(bool, Option<Model>), CliError>> = pool.install(|| {
-        points
-            .par_iter()
-            .enumerate()
-            .map(|(i, p)| {
-                let mut sets = opts.sets.clone();
-                sets.extend(assignments(&opts.axes, p));
-                let model = cli::load_model(&opts.scene, &sets, opts.duration).map_err(|e| {
-                    CliError::Usage(format!(
-                        "sweep run {i} ({}): {e}",
-                        assignments(&opts.axes, p).join(", ")
-                    ))
-                })?;
-                Ok((!model.fuselage.clamped, owned(i).then_some(model)))
-            })
+    // first bad one in run order is reported whatever the threads do. The models are compiled
+    // again to run (a millisecond against seconds), so that a large sweep does not hold them
+    // all at once.
+    let checked: Vec<Result<bool, CliError>> = pool.install(|| {
+        (0..total)
+            .into_par_iter()
+            .map(|i| load(i).map(|m| !m.fuselage.clamped))
             .collect()
     });
-    let compiled = compiled.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let flies = checked.into_iter().collect::<Result<Vec<_>, _>>()?;
     // Whether the scene flies decides the columns; --vary cannot set it (it is not a number).
-    let free = compiled[0].0;
-    let models: Vec<(usize, Model)> = compiled
-        .into_iter()
-        .enumerate()
-        .filter_map(|(i, (_, m))| m.map(|m| (i, m)))
+    let free = flies[0];
+    let mine: Vec<usize> = (0..total)
+        .filter(|&i| opts.shard.is_none_or(|s| s.owns(i)))
         .collect();
 
-    let bar = cli::progress_bar(models.len(), opts.progress);
+    let bar = cli::progress_bar(mine.len(), opts.progress);
     let outcomes: Vec<Outcome> = pool.install(|| {
-        models
-            .par_iter()
-            .map(|(i, model)| {
-                let o = run_one(*i, model);
+        mine.par_iter()
+            .map(|&i| {
+                let o = load(i).map_or_else(|e| failed(i, e), |m| run_one(i, &m));
                 bar.inc(1);
                 o
             })
@@ -373,6 +370,17 @@ fn check_overrides(opts: &SweepOptions) -> Result<(), CliError> {
         }
     }
     Ok(())
+}
+
+/// A run whose scene no longer loads (it did when checked: a file changed meanwhile).
+fn failed(run: usize, e: CliError) -> Outcome {
+    Outcome {
+        run,
+        metrics: Err(e.to_string()),
+        steps: 0,
+        sim_time_s: 0.0,
+        wall_s: 0.0,
+    }
 }
 
 fn run_one(run: usize, model: &Model) -> Outcome {
@@ -530,6 +538,10 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<usize, CliError> {
             "merge: {} of the sweep's {total} runs are missing (runs {shown}{more}): is a shard left out?",
             missing.len()
         )));
+    }
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| CliError::Run(format!("{}: cannot create: {e}", dir.display())))?;
     }
     output::write_atomic(out, |f| {
         let mut w = csv::Writer::from_writer(f);
