@@ -49,6 +49,8 @@ pub fn load_model(path: &Path, sets: &[String], duration: Option<f64>) -> Result
 pub struct RunOutput {
     pub metrics: Metrics,
     pub csv: Option<PathBuf>,
+    /// The samples, for plots and further metrics.
+    pub run: sim::Run,
 }
 
 /// Runs a model and writes `DIR/NAME.csv` if `out` is given.
@@ -92,6 +94,7 @@ pub fn run(model: &Model, out: Option<&Path>) -> Result<RunOutput, CliError> {
     Ok(RunOutput {
         metrics: metrics::bench(model, &run, window, wall),
         csv,
+        run,
     })
 }
 

@@ -115,13 +115,99 @@ pub fn rpy(q: Rotation) -> [f64; 3] {
     ]
 }
 
-/// A flight as the metrics see it: times, centre-of-mass positions, pitch and the crank's
-/// turned angle (NaN where unknown, as in a motion-capture trial).
+/// A flight as the metrics see it: times, centre-of-mass positions and pitch, the signals
+/// that a simulation and a motion-capture trial both have.
 pub struct Track<'a> {
     pub t: &'a [f64],
     pub pos: &'a [[f64; 3]],
     pub pitch: &'a [f64],
-    pub crank: &'a [f64],
+}
+
+/// A flight's time series, owned: time from release, position, velocity (world frame) and
+/// roll, pitch, yaw (the motion-capture convention), for a simulation or a trial alike.
+#[derive(Debug, Clone, Default)]
+pub struct Trajectory {
+    pub t: Vec<f64>,
+    pub pos: Vec<[f64; 3]>,
+    pub vel: Vec<[f64; 3]>,
+    pub rpy: Vec<[f64; 3]>,
+}
+
+impl Trajectory {
+    /// A simulated flight: its samples (released at t = 0).
+    pub fn of_samples(samples: &[crate::probe::Sample]) -> Self {
+        Trajectory {
+            t: samples.iter().map(|s| s.t).collect(),
+            pos: samples.iter().map(|s| s.com).collect(),
+            vel: samples.iter().map(|s| s.com_vel).collect(),
+            rpy: samples.iter().map(|s| s.rpy).collect(),
+        }
+    }
+
+    pub fn pitch(&self) -> Vec<f64> {
+        self.rpy.iter().map(|r| r[1]).collect()
+    }
+
+    pub fn metrics(&self) -> FlightMetrics {
+        FlightMetrics::of(&Track {
+            t: &self.t,
+            pos: &self.pos,
+            pitch: &self.pitch(),
+        })
+    }
+
+    /// The flapping frequency over the flight (see [`flap_frequency_curve`]).
+    pub fn flap_frequency_curve(&self, window: f64, step: f64) -> Vec<(f64, f64)> {
+        flap_frequency_curve(
+            &Track {
+                t: &self.t,
+                pos: &self.pos,
+                pitch: &self.pitch(),
+            },
+            window,
+            step,
+        )
+    }
+}
+
+/// The band of pitch (degrees) that the wing beats drive: 4-20 Hz, a 2nd-order Butterworth
+/// band-pass run forwards and backwards, so without phase lag.
+fn pitch_band(track: &Track) -> Vec<f64> {
+    let n = track.t.len();
+    let pitch_deg: Vec<f64> = track.pitch.iter().map(|p| p.to_degrees()).collect();
+    let fs = (n - 1) as f64 / (track.t[n - 1] - track.t[0]);
+    crate::signal::band_pass(&pitch_deg, fs, 4.0, 20.0)
+}
+
+/// Wing beats per second between times `from` and `to`, from the zero crossings of the
+/// pitch band. The crank is not used although a simulation knows it: a trial does not, and
+/// the two must be measured alike.
+fn beats(track: &Track, band: &[f64], from: f64, to: f64) -> f64 {
+    let n = track.t.len();
+    let a = track.t.partition_point(|t| *t < from).min(n - 1);
+    let b = track.t.partition_point(|t| *t < to).min(n - 1);
+    crate::signal::zero_crossing_frequency(&track.t[a..=b], &band[a..=b])
+}
+
+/// The flapping frequency in sliding windows of `window` seconds every `step` seconds:
+/// (window centre, Hz). Windows lie wholly inside the flight.
+pub fn flap_frequency_curve(track: &Track, window: f64, step: f64) -> Vec<(f64, f64)> {
+    let n = track.t.len();
+    if n < 2 || track.t[n - 1] - track.t[0] < window {
+        return Vec::new();
+    }
+    let band = pitch_band(track);
+    let (t0, t1) = (track.t[0], track.t[n - 1]);
+    let count = ((t1 - t0 - window) / step + 1e-9).floor() as usize + 1;
+    (0..count)
+        .map(|i| {
+            let from = t0 + i as f64 * step;
+            (
+                from + 0.5 * window,
+                beats(track, &band, from, from + window),
+            )
+        })
+        .collect()
 }
 
 /// Flight metrics: the same for a simulation and a motion-capture trial.
@@ -132,17 +218,32 @@ pub struct FlightMetrics {
     pub mean_forward_speed_mps: f64,
     pub sink_rate_mps: f64,
     pub pitch_mean_deg: f64,
-    /// RMS of pitch in the 4-20 Hz band (a 2nd-order Butterworth band-pass run forwards and
-    /// backwards, so without phase lag).
+    /// RMS of pitch in the 4-20 Hz band (see `pitch_band`).
     pub pitch_osc_rms_deg: f64,
     /// Largest nose-down excursion from the release pitch within 0.5 s of release.
     pub nose_down_swing_deg: f64,
-    /// Wing beats per second over the first and the last third of the flight.
+    /// Wing beats per second over the first and the last third of the flight, from the pitch
+    /// oscillation that each beat drives.
     pub flap_frequency_early_hz: f64,
     pub flap_frequency_late_hz: f64,
 }
 
 impl FlightMetrics {
+    /// The metrics as (name, value), in the order of the struct (the JSON keys).
+    pub fn fields(&self) -> [(&'static str, f64); 9] {
+        [
+            ("airborne_s", self.airborne_s),
+            ("forward_distance_m", self.forward_distance_m),
+            ("mean_forward_speed_mps", self.mean_forward_speed_mps),
+            ("sink_rate_mps", self.sink_rate_mps),
+            ("pitch_mean_deg", self.pitch_mean_deg),
+            ("pitch_osc_rms_deg", self.pitch_osc_rms_deg),
+            ("nose_down_swing_deg", self.nose_down_swing_deg),
+            ("flap_frequency_early_hz", self.flap_frequency_early_hz),
+            ("flap_frequency_late_hz", self.flap_frequency_late_hz),
+        ]
+    }
+
     pub fn of(track: &Track) -> Self {
         let n = track.t.len();
         if n < 2 {
@@ -153,8 +254,7 @@ impl FlightMetrics {
         let dx = track.pos[n - 1][0] - track.pos[0][0];
         let dz = track.pos[n - 1][2] - track.pos[0][2];
         let pitch_deg: Vec<f64> = track.pitch.iter().map(|p| p.to_degrees()).collect();
-        let fs = (n - 1) as f64 / airborne;
-        let band = crate::signal::band_pass(&pitch_deg, fs, 4.0, 20.0);
+        let band = pitch_band(track);
         let rms = (band.iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt();
         let swing = track
             .t
@@ -163,19 +263,6 @@ impl FlightMetrics {
             .take_while(|(t, _)| **t - t0 <= 0.5)
             .map(|(_, p)| p - pitch_deg[0])
             .fold(0.0, f64::max);
-        // Wing beats from the crank where it is known, else from the pitch oscillation that
-        // each beat drives (a motion-capture trial).
-        let third = |from: f64, to: f64| {
-            let a = track.t.partition_point(|t| *t < from).min(n - 1);
-            let b = track.t.partition_point(|t| *t < to).min(n - 1);
-            if track.crank[a].is_finite() && track.crank[b].is_finite() {
-                (track.crank[b] - track.crank[a])
-                    / std::f64::consts::TAU
-                    / (track.t[b] - track.t[a])
-            } else {
-                crate::signal::zero_crossing_frequency(&track.t[a..=b], &band[a..=b])
-            }
-        };
         FlightMetrics {
             airborne_s: airborne,
             forward_distance_m: dx,
@@ -184,8 +271,8 @@ impl FlightMetrics {
             pitch_mean_deg: pitch_deg.iter().sum::<f64>() / n as f64,
             pitch_osc_rms_deg: rms,
             nose_down_swing_deg: swing,
-            flap_frequency_early_hz: third(t0, t0 + airborne / 3.0),
-            flap_frequency_late_hz: third(t1 - airborne / 3.0, t1),
+            flap_frequency_early_hz: beats(track, &band, t0, t0 + airborne / 3.0),
+            flap_frequency_late_hz: beats(track, &band, t1 - airborne / 3.0, t1),
         }
     }
 }

@@ -1,6 +1,7 @@
 //! `brb`: the command line. Parsing here, the work in the library (`brb::cli`).
 
 use brb::cli::{self, CliError};
+use brb::mocap::Correction;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -58,6 +59,56 @@ enum Command {
         /// Folder with the bench scenes.
         #[arg(long, default_value = "scenes")]
         scenes: PathBuf,
+    },
+    /// Run scenes in parallel and compare them: one table (rows: metrics, columns: scenes),
+    /// DIR/comparison.{csv,json}, PNG plots of the flights, each scene's CSV.
+    Compare {
+        #[arg(required = true)]
+        scenes: Vec<PathBuf>,
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Print the comparison as JSON instead of the table.
+        #[arg(long)]
+        json: bool,
+        /// Runs in parallel (default: one per core).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Simulated time per run, s (overrides sim.duration_s).
+        #[arg(long)]
+        duration: Option<f64>,
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// Run a free-flight scene and compare it with a motion-capture trial: a table
+    /// sim | trial, DIR/validate-NAME.{csv,json}, PNG plots of both flights overlaid.
+    Validate {
+        scene: PathBuf,
+        /// The trial, in the motion-capture CSV format (assets/mocap/README.md).
+        #[arg(long, required = true)]
+        mocap: PathBuf,
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// How the reference attitude quat_avg is removed: left = conj(quat_avg) q (the
+        /// authors'), right = q conj(quat_avg), none.
+        #[arg(long, value_enum, default_value_t = Correction::Left)]
+        correction: Correction,
+        /// Print the validation as JSON instead of the table.
+        #[arg(long)]
+        json: bool,
+        /// Simulated time, s (overrides sim.duration_s).
+        #[arg(long)]
+        duration: Option<f64>,
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// Read motion-capture trials and print their flight metrics (no simulation).
+    Mocap {
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        #[arg(long, value_enum, default_value_t = Correction::Left)]
+        correction: Correction,
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -137,6 +188,76 @@ fn execute(command: Command) -> Result<(), CliError> {
             let report = brb::study::run(&opts)?;
             for f in &report.files {
                 println!("wrote {}", out.join(f).display());
+            }
+            Ok(())
+        }
+        Command::Compare {
+            scenes,
+            out,
+            json,
+            jobs,
+            duration,
+            set,
+        } => {
+            let opts = brb::compare::CompareOptions {
+                scenes,
+                out: out.clone(),
+                sets: set,
+                duration,
+                jobs,
+            };
+            let (comparison, _) = brb::compare::run(&opts)?;
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string(&comparison).expect("serializes")
+                );
+            } else {
+                print!("{}", brb::compare::table(&comparison));
+                for f in &comparison.files {
+                    println!("wrote {}", out.join(f).display());
+                }
+            }
+            Ok(())
+        }
+        Command::Validate {
+            scene,
+            mocap,
+            out,
+            correction,
+            json,
+            duration,
+            set,
+        } => {
+            let opts = brb::validate::ValidateOptions {
+                scene,
+                mocap,
+                out: out.clone(),
+                correction,
+                sets: set,
+                duration,
+            };
+            let v = brb::validate::run(&opts)?;
+            if json {
+                println!("{}", serde_json::to_string(&v).expect("serializes"));
+            } else {
+                print!("{}", brb::validate::table(&v));
+                for f in &v.files {
+                    println!("wrote {}", out.join(f).display());
+                }
+            }
+            Ok(())
+        }
+        Command::Mocap {
+            files,
+            correction,
+            json,
+        } => {
+            let c = brb::validate::trials(&files, correction)?;
+            if json {
+                println!("{}", serde_json::to_string(&c).expect("serializes"));
+            } else {
+                print!("{}", brb::compare::table(&c));
             }
             Ok(())
         }

@@ -183,16 +183,7 @@ pub fn bench(model: &Model, run: &Run, window: f64, wall_s: f64) -> Metrics {
 
 /// The flight metrics of a simulated flight.
 pub fn flight_metrics(samples: &[Sample]) -> crate::flight::FlightMetrics {
-    let t: Vec<f64> = samples.iter().map(|s| s.t).collect();
-    let pos: Vec<[f64; 3]> = samples.iter().map(|s| s.com).collect();
-    let pitch: Vec<f64> = samples.iter().map(|s| s.rpy[1]).collect();
-    let crank: Vec<f64> = samples.iter().map(|s| s.crank).collect();
-    crate::flight::FlightMetrics::of(&crate::flight::Track {
-        t: &t,
-        pos: &pos,
-        pitch: &pitch,
-        crank: &crank,
-    })
+    crate::flight::Trajectory::of_samples(samples).metrics()
 }
 
 /// Mean angle of attack at R2 where the mean theta_A crosses `mid`, interpolated between

@@ -361,6 +361,87 @@ fn draw<DB: DrawingBackend>(chart: &Chart, area: &DrawingArea<DB, Shift>) -> Res
     Ok(())
 }
 
+/// Flights overlaid, as the paper's Figs. data and 3dline: position, velocity and attitude
+/// against time since release, and the path in three projections. x and y are taken from
+/// the release point and z as it is, so flights released at different places overlay.
+/// Writes `DIR/PREFIX-{position,velocity,attitude,trajectory}.png`; returns the file names.
+pub fn write_flight_plots(
+    dir: &Path,
+    prefix: &str,
+    flights: &[(&str, &crate::flight::Trajectory)],
+) -> Result<Vec<String>, PlotError> {
+    let rel = |f: &crate::flight::Trajectory, c: usize| -> Vec<f64> {
+        let p0 = f
+            .pos
+            .first()
+            .map_or(0.0, |p| if c < 2 { p[c] } else { 0.0 });
+        f.pos.iter().map(|p| p[c] - p0).collect()
+    };
+    let time_chart =
+        |title: &str, unit: &str, value: &dyn Fn(&crate::flight::Trajectory) -> Vec<f64>| {
+            flights.iter().fold(
+                Chart::new(title, "t since release (s)", unit),
+                |c, (name, f)| c.with(Series::from_xy(*name, &f.t, &value(f))),
+            )
+        };
+    let axes = ["x", "y", "z"];
+    let mut files = Vec::new();
+    let mut write = |name: &str, charts: &[Chart], columns: usize, size: (u32, u32)| {
+        let file = format!("{prefix}-{name}.png");
+        write_panels(&dir.join(&file), charts, columns, size)?;
+        files.push(file);
+        Ok::<(), PlotError>(())
+    };
+    let position: Vec<Chart> = (0..3)
+        .map(|c| {
+            let what = if c < 2 { " from release" } else { "" };
+            time_chart(
+                &format!("{}{what}", axes[c]),
+                &format!("{} (m)", axes[c]),
+                &|f| rel(f, c),
+            )
+        })
+        .collect();
+    write("position", &position, 1, (1400, 1200))?;
+    let velocity: Vec<Chart> = (0..3)
+        .map(|c| {
+            time_chart(
+                &format!("v{}", axes[c]),
+                &format!("v{} (m/s)", axes[c]),
+                &|f| f.vel.iter().map(|v| v[c]).collect(),
+            )
+        })
+        .collect();
+    write("velocity", &velocity, 1, (1400, 1200))?;
+    let attitude: Vec<Chart> = ["roll", "pitch (negative = nose up)", "yaw"]
+        .iter()
+        .enumerate()
+        .map(|(c, name)| {
+            time_chart(
+                name,
+                &format!("{} (deg)", ["roll", "pitch", "yaw"][c]),
+                &|f| f.rpy.iter().map(|r| r[c].to_degrees()).collect(),
+            )
+        })
+        .collect();
+    write("attitude", &attitude, 1, (1400, 1200))?;
+    let trajectory: Vec<Chart> = [("side", 0, 2), ("top", 0, 1), ("front", 1, 2)]
+        .iter()
+        .map(|&(view, a, b)| {
+            flights.iter().fold(
+                Chart::new(
+                    format!("{view} view"),
+                    format!("{} (m)", axes[a]),
+                    format!("{} (m)", axes[b]),
+                ),
+                |c, (name, f)| c.with(Series::from_xy(*name, &rel(f, a), &rel(f, b))),
+            )
+        })
+        .collect();
+    write("trajectory", &trajectory, 3, (1800, 650))?;
+    Ok(files)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

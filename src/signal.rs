@@ -8,13 +8,25 @@ use biquad::{Biquad, Coefficients, DirectForm2Transposed, ToHertz, Type, Q_BUTTE
 /// each forwards and backwards. The mean is removed first so the start-up transient is small.
 /// A band edge at or above Nyquist is skipped.
 pub fn band_pass(x: &[f64], fs: f64, lo: f64, hi: f64) -> Vec<f64> {
+    filtfilt(x, fs, &[(Type::HighPass, lo), (Type::LowPass, hi)]).0
+}
+
+/// `x` below `hi` Hz, forwards and backwards (zero phase), keeping its mean.
+pub fn low_pass(x: &[f64], fs: f64, hi: f64) -> Vec<f64> {
+    let (y, mean) = filtfilt(x, fs, &[(Type::LowPass, hi)]);
+    y.into_iter().map(|v| v + mean).collect()
+}
+
+/// `x` less its mean through each (kind, corner) section forwards then backwards; returns
+/// the result and the mean removed.
+fn filtfilt(x: &[f64], fs: f64, sections: &[(Type<f64>, f64)]) -> (Vec<f64>, f64) {
     if x.is_empty() {
-        return Vec::new();
+        return (Vec::new(), 0.0);
     }
     let mean = x.iter().sum::<f64>() / x.len() as f64;
     let mut y: Vec<f64> = x.iter().map(|v| v - mean).collect();
-    for (kind, f0) in [(Type::HighPass, lo), (Type::LowPass, hi)] {
-        let Ok(c) = Coefficients::<f64>::from_params(kind, fs.hz(), f0.hz(), Q_BUTTERWORTH_F64)
+    for (kind, f0) in sections {
+        let Ok(c) = Coefficients::<f64>::from_params(*kind, fs.hz(), f0.hz(), Q_BUTTERWORTH_F64)
         else {
             continue;
         };
@@ -26,7 +38,7 @@ pub fn band_pass(x: &[f64], fs: f64, lo: f64, hi: f64) -> Vec<f64> {
             y.reverse();
         }
     }
-    y
+    (y, mean)
 }
 
 /// Frequency of an oscillation about zero: half the number of sign changes per second,

@@ -168,12 +168,10 @@ fn flight_metrics_of_a_synthetic_glide() {
         .iter()
         .map(|t| (-20.0 + 5.0 * (tau * 8.0 * t).sin() + 3.0 * (tau * 1.0 * t).sin()).to_radians())
         .collect();
-    let crank: Vec<f64> = t.iter().map(|t| tau * 8.0 * t).collect();
     let m = FlightMetrics::of(&Track {
         t: &t,
         pos: &pos,
         pitch: &pitch,
-        crank: &crank,
     });
     assert!((m.airborne_s - 3.0).abs() < 1e-12);
     assert!((m.forward_distance_m - 7.5).abs() < 1e-9);
@@ -192,18 +190,8 @@ fn flight_metrics_of_a_synthetic_glide() {
         "{}",
         m.pitch_osc_rms_deg
     );
-    assert!((m.flap_frequency_early_hz - 8.0).abs() < 0.01);
-    // Without a crank (a motion-capture trial) the beats come from the pitch oscillation.
-    let nan = vec![f64::NAN; n];
-    let m2 = FlightMetrics::of(&Track {
-        t: &t,
-        pos: &pos,
-        pitch: &pitch,
-        crank: &nan,
-    });
-    assert!(
-        (m2.flap_frequency_late_hz - 8.0).abs() < 0.1,
-        "{}",
-        m2.flap_frequency_late_hz
-    );
+    // The beats come from the pitch oscillation, as in a motion-capture trial.
+    for f in [m.flap_frequency_early_hz, m.flap_frequency_late_hz] {
+        assert!((f - 8.0).abs() < 0.1, "{f}");
+    }
 }

@@ -1,0 +1,201 @@
+//! `brb compare`: several scenes run in parallel, one table of their metrics (rows: metrics,
+//! columns: scenes), CSV and JSON of it, and their flights overlaid in plots.
+
+use crate::cli::{self, CliError, RunOutput};
+use crate::flight::{FlightMetrics, Trajectory};
+use crate::output;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::path::PathBuf;
+
+#[derive(Debug, Clone, Default)]
+pub struct CompareOptions {
+    pub scenes: Vec<PathBuf>,
+    pub out: PathBuf,
+    pub sets: Vec<String>,
+    pub duration: Option<f64>,
+    /// Runs at a time (None: one per core).
+    pub jobs: Option<usize>,
+}
+
+/// One metric across the scenes (NaN where a scene has no such value, e.g. flight metrics
+/// of a bench scene).
+#[derive(Debug, Clone, Serialize)]
+pub struct Row {
+    pub metric: String,
+    pub values: Vec<f64>,
+}
+
+/// The comparison. Holds nothing that depends on the machine or the schedule (no wall
+/// time), so the same scenes give the same bytes however many jobs ran them.
+#[derive(Debug, Clone, Serialize)]
+pub struct Comparison {
+    pub scenes: Vec<String>,
+    pub rows: Vec<Row>,
+    /// How each flight ended (none on the bench, or if the duration ran out first).
+    pub ends: Vec<Option<String>>,
+    /// Files written, relative to the output folder.
+    pub files: Vec<String>,
+}
+
+/// Checks every scene, runs them all, writes the outputs.
+pub fn run(opts: &CompareOptions) -> Result<(Comparison, Vec<RunOutput>), CliError> {
+    if opts.jobs == Some(0) {
+        return Err(CliError::Usage(
+            "--jobs 0: at least one run at a time".into(),
+        ));
+    }
+    // Every scene is checked before any runs, so bad input writes nothing.
+    let models = opts
+        .scenes
+        .iter()
+        .map(|s| cli::load_model(s, &opts.sets, opts.duration))
+        .collect::<Result<Vec<_>, _>>()?;
+    for (i, m) in models.iter().enumerate() {
+        if let Some(j) = models[..i].iter().position(|o| o.name == m.name) {
+            return Err(CliError::Usage(format!(
+                "{} and {} are both named `{}`: their outputs would overwrite each other",
+                opts.scenes[j].display(),
+                opts.scenes[i].display(),
+                m.name
+            )));
+        }
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.jobs.unwrap_or(0))
+        .build()
+        .map_err(|e| CliError::Run(e.to_string()))?;
+    // Collected in input order, whatever order the runs finish in.
+    let results = pool.install(|| {
+        models
+            .par_iter()
+            .map(|m| cli::run(m, Some(&opts.out)))
+            .collect::<Result<Vec<_>, _>>()
+    })?;
+
+    // RECORDING: the lead adds "record all runs into one .rrd" here (src/recording.rs), from
+    // `models` and `results` (in input order), before the comparison's files are written.
+
+    let mut comparison = table_of(&results);
+    let flights: Vec<Trajectory> = results
+        .iter()
+        .map(|r| Trajectory::of_samples(&r.run.samples))
+        .collect();
+    let named: Vec<(&str, &Trajectory)> = comparison
+        .scenes
+        .iter()
+        .map(String::as_str)
+        .zip(&flights)
+        .collect();
+    let mut files = crate::plot::write_flight_plots(&opts.out, "comparison", &named)
+        .map_err(|e| CliError::Run(e.to_string()))?;
+    files.extend(results.iter().map(|r| {
+        let csv = r.csv.as_ref().expect("every run writes its CSV");
+        csv.file_name()
+            .unwrap_or_default()
+            .to_string_lossy()
+            .into_owned()
+    }));
+    files.extend(["comparison.csv".to_string(), "comparison.json".to_string()]);
+    comparison.files = files;
+    let json = serde_json::to_string_pretty(&comparison).expect("comparison serializes");
+    for (name, text) in [
+        ("comparison.csv", csv(&comparison)),
+        ("comparison.json", json),
+    ] {
+        let path = opts.out.join(name);
+        output::write_atomic(&path, |f| f.write_all(text.as_bytes()))
+            .map_err(|e| CliError::Run(format!("{}: {e}", path.display())))?;
+    }
+    Ok((comparison, results))
+}
+
+/// One row per flight metric (NaN for a scene that did not fly).
+pub fn flight_rows(flight: &[Option<&FlightMetrics>]) -> Vec<Row> {
+    FlightMetrics::default()
+        .fields()
+        .iter()
+        .enumerate()
+        .map(|(k, (name, _))| Row {
+            metric: name.to_string(),
+            values: flight
+                .iter()
+                .map(|f| f.map_or(f64::NAN, |f| f.fields()[k].1))
+                .collect(),
+        })
+        .collect()
+}
+
+/// The rows: the flight metrics, then the band's and the run's own.
+fn table_of(results: &[RunOutput]) -> Comparison {
+    let flight: Vec<Option<&FlightMetrics>> =
+        results.iter().map(|r| r.metrics.flight.as_ref()).collect();
+    let mut rows = flight_rows(&flight);
+    type Get = fn(&crate::metrics::Metrics) -> f64;
+    let more: [(&str, Get); 4] = [
+        ("turns_used", |m| m.turns_used),
+        ("flap_frequency_last_second_hz", |m| m.flap_frequency_hz),
+        ("sim_time_s", |m| m.sim_time_s),
+        ("steps", |m| m.steps as f64),
+    ];
+    rows.extend(more.iter().map(|(name, get)| Row {
+        metric: name.to_string(),
+        values: results.iter().map(|r| get(&r.metrics)).collect(),
+    }));
+    Comparison {
+        scenes: results.iter().map(|r| r.metrics.scene.clone()).collect(),
+        rows,
+        ends: results
+            .iter()
+            .map(|r| r.metrics.flight_end.clone())
+            .collect(),
+        files: Vec::new(),
+    }
+}
+
+fn csv(c: &Comparison) -> String {
+    let mut s = format!("metric,{}\n", c.scenes.join(","));
+    for r in &c.rows {
+        let cells: Vec<String> = r
+            .values
+            .iter()
+            .map(|v| {
+                if v.is_finite() {
+                    v.to_string()
+                } else {
+                    String::new()
+                }
+            })
+            .collect();
+        s.push_str(&format!("{},{}\n", r.metric, cells.join(",")));
+    }
+    s
+}
+
+/// The table for the terminal.
+pub fn table(c: &Comparison) -> String {
+    let width = c.scenes.iter().map(|s| s.len()).max().unwrap_or(0).max(10);
+    let mut s = format!("{:<30}", "metric");
+    for name in &c.scenes {
+        s.push_str(&format!(" {name:>width$}"));
+    }
+    s.push('\n');
+    for r in &c.rows {
+        s.push_str(&format!("{:<30}", r.metric));
+        for v in &r.values {
+            let cell = if v.is_finite() {
+                format!("{v:.3}")
+            } else {
+                "-".into()
+            };
+            s.push_str(&format!(" {cell:>width$}"));
+        }
+        s.push('\n');
+    }
+    for (name, end) in c.scenes.iter().zip(&c.ends) {
+        if let Some(e) = end {
+            s.push_str(&format!("{name}: {e}\n"));
+        }
+    }
+    s
+}

@@ -1,0 +1,277 @@
+//! `brb validate`: one free-flight scene against one motion-capture trial. The same
+//! [`FlightMetrics`] from both, side by side, and the flights overlaid in plots.
+
+use crate::cli::{self, CliError};
+use crate::compare::Comparison;
+use crate::flight::{FlightMetrics, Trajectory};
+use crate::mocap::{Correction, Trial, TrialInfo};
+use crate::output;
+use crate::plot::{Chart, Series};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// The flapping-frequency curve: windows of this many seconds ...
+pub const CURVE_WINDOW_S: f64 = 0.5;
+/// ... every this many.
+pub const CURVE_STEP_S: f64 = 0.1;
+
+#[derive(Debug, Clone, Default)]
+pub struct ValidateOptions {
+    pub scene: PathBuf,
+    pub mocap: PathBuf,
+    pub out: PathBuf,
+    pub correction: Correction,
+    pub sets: Vec<String>,
+    pub duration: Option<f64>,
+}
+
+/// One metric, simulated and measured.
+#[derive(Debug, Clone, Serialize)]
+pub struct Row {
+    pub metric: String,
+    pub sim: f64,
+    pub trial: f64,
+    /// sim - trial, and that as a percentage of |trial|.
+    pub difference: f64,
+    pub difference_pct: f64,
+}
+
+impl Row {
+    fn new(metric: &str, sim: f64, trial: f64) -> Self {
+        Row {
+            metric: metric.to_string(),
+            sim,
+            trial,
+            difference: sim - trial,
+            difference_pct: 100.0 * (sim - trial) / trial.abs(),
+        }
+    }
+}
+
+/// The flapping frequency of both over the flight, at common window centres.
+#[derive(Debug, Clone, Serialize)]
+pub struct Curve {
+    /// (window centre s since release, sim Hz, trial Hz)
+    pub points: Vec<(f64, f64, f64)>,
+    /// Largest and RMS deviation of sim from trial, percent of the trial's.
+    pub max_deviation_pct: f64,
+    pub rms_deviation_pct: f64,
+}
+
+impl Curve {
+    fn of(sim: &Trajectory, trial: &Trajectory) -> Self {
+        let (a, b) = (
+            sim.flap_frequency_curve(CURVE_WINDOW_S, CURVE_STEP_S),
+            trial.flap_frequency_curve(CURVE_WINDOW_S, CURVE_STEP_S),
+        );
+        let points: Vec<(f64, f64, f64)> = a.iter().zip(&b).map(|(a, b)| (b.0, a.1, b.1)).collect();
+        let dev: Vec<f64> = points
+            .iter()
+            .map(|p| 100.0 * (p.1 - p.2) / p.2)
+            .filter(|d| d.is_finite())
+            .collect();
+        let (max, rms) = if dev.is_empty() {
+            (f64::NAN, f64::NAN)
+        } else {
+            (
+                dev.iter().fold(0.0, |m: f64, d| m.max(d.abs())),
+                (dev.iter().map(|d| d * d).sum::<f64>() / dev.len() as f64).sqrt(),
+            )
+        };
+        Curve {
+            points,
+            max_deviation_pct: max,
+            rms_deviation_pct: rms,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Validation {
+    pub scene: String,
+    pub trial: TrialInfo,
+    pub sim_end: Option<String>,
+    pub rows: Vec<Row>,
+    pub flap_frequency_curve: Curve,
+    /// Files written, relative to the output folder.
+    pub files: Vec<String>,
+}
+
+/// Reads the trial and the scene (bad input writes nothing), runs the scene, compares, writes
+/// `DIR/validate-NAME.{csv,json}`, the plots and the scene's CSV.
+pub fn run(opts: &ValidateOptions) -> Result<Validation, CliError> {
+    let model = cli::load_model(&opts.scene, &opts.sets, opts.duration)?;
+    if model.fuselage.clamped {
+        return Err(CliError::Usage(format!(
+            "{}: a clamped bench scene does not fly; validate needs `fuselage.clamped = false`",
+            opts.scene.display()
+        )));
+    }
+    let trial =
+        Trial::read(&opts.mocap, opts.correction).map_err(|e| CliError::Usage(e.to_string()))?;
+    let result = cli::run(&model, Some(&opts.out))?;
+    let sim = Trajectory::of_samples(&result.run.samples);
+    let measured = trial.trajectory();
+    let mut report = compare(
+        &model.name,
+        &sim,
+        &sim.metrics(),
+        &trial,
+        &measured,
+        result.metrics.flight_end.clone(),
+    );
+    report.files.extend(
+        result
+            .csv
+            .as_ref()
+            .and_then(|p| p.file_name())
+            .map(|n| n.to_string_lossy().into_owned()),
+    );
+    write_outputs(&opts.out, report, &sim, &measured)
+}
+
+/// The comparison of a simulated flight with a trial.
+pub fn compare(
+    scene: &str,
+    sim: &Trajectory,
+    sim_metrics: &FlightMetrics,
+    trial: &Trial,
+    measured: &Trajectory,
+    sim_end: Option<String>,
+) -> Validation {
+    let rows = sim_metrics
+        .fields()
+        .iter()
+        .zip(measured.metrics().fields())
+        .map(|((name, s), (_, t))| Row::new(name, *s, t))
+        .collect();
+    Validation {
+        scene: scene.to_string(),
+        trial: trial.info.clone(),
+        sim_end,
+        rows,
+        flap_frequency_curve: Curve::of(sim, measured),
+        files: Vec::new(),
+    }
+}
+
+fn write_err(path: &Path, e: impl std::fmt::Display) -> CliError {
+    CliError::Run(format!("{}: {e}", path.display()))
+}
+
+fn write_outputs(
+    dir: &Path,
+    mut v: Validation,
+    sim: &Trajectory,
+    measured: &Trajectory,
+) -> Result<Validation, CliError> {
+    let prefix = format!("validate-{}", v.scene);
+    let flights = [("simulation", sim), ("trial", measured)];
+    let mut files = crate::plot::write_flight_plots(dir, &prefix, &flights)
+        .map_err(|e| CliError::Run(e.to_string()))?;
+    let c = &v.flap_frequency_curve;
+    let chart = Chart::new(
+        format!("flapping frequency ({CURVE_WINDOW_S} s windows, pitch 4-20 Hz zero crossings)"),
+        "t since release (s)",
+        "f (Hz)",
+    )
+    .with(Series::new(
+        "simulation",
+        c.points.iter().map(|p| (p.0, p.1)).collect(),
+    ))
+    .with(Series::new(
+        "trial",
+        c.points.iter().map(|p| (p.0, p.2)).collect(),
+    ));
+    let name = format!("{prefix}-flap-frequency.png");
+    chart
+        .write_png(&dir.join(&name), (1400, 600))
+        .map_err(|e| write_err(&dir.join(&name), e))?;
+    files.push(name);
+    files.push(format!("{prefix}.csv"));
+    files.push(format!("{prefix}.json"));
+    v.files.extend(files);
+    let mut csv = String::from("metric,sim,trial,difference,difference_pct\n");
+    for r in &v.rows {
+        csv.push_str(&format!(
+            "{},{},{},{},{}\n",
+            r.metric, r.sim, r.trial, r.difference, r.difference_pct
+        ));
+    }
+    let json = serde_json::to_string_pretty(&v).expect("validation serializes");
+    for (name, text) in [
+        (format!("{prefix}.csv"), csv),
+        (format!("{prefix}.json"), json),
+    ] {
+        let path = dir.join(name);
+        output::write_atomic(&path, |f| f.write_all(text.as_bytes()))
+            .map_err(|e| write_err(&path, e))?;
+    }
+    Ok(v)
+}
+
+/// The side-by-side table, for the terminal.
+pub fn table(v: &Validation) -> String {
+    let t = &v.trial;
+    let mut s = format!(
+        "{} against {} (correction {:?}): trial released at {:.2} s, ended at {:.2} s ({:?}); {} frames moved back from bursts, {} missing and {} glitch frames, {} bridged in flight\n",
+        v.scene,
+        t.file,
+        t.correction,
+        t.release_s,
+        t.end_s,
+        t.end,
+        t.frames_moved_back,
+        t.missing_frames,
+        t.glitch_frames,
+        t.bridged_in_flight,
+    );
+    if let Some(e) = &v.sim_end {
+        s.push_str(&format!("simulation: {e}\n"));
+    }
+    s.push_str(&format!(
+        "{:<26} {:>10} {:>10} {:>10} {:>9}\n",
+        "metric", "sim", "trial", "diff", "diff %"
+    ));
+    for r in &v.rows {
+        s.push_str(&format!(
+            "{:<26} {:>10.3} {:>10.3} {:>+10.3} {:>+9.1}\n",
+            r.metric, r.sim, r.trial, r.difference, r.difference_pct
+        ));
+    }
+    let c = &v.flap_frequency_curve;
+    s.push_str(&format!(
+        "flapping-frequency curve: {} windows in common, deviation max {:.1} %, RMS {:.1} %\n",
+        c.points.len(),
+        c.max_deviation_pct,
+        c.rms_deviation_pct
+    ));
+    s
+}
+
+/// The metrics of trials alone (`brb mocap`), as a table with one column per trial.
+pub fn trials(paths: &[PathBuf], correction: Correction) -> Result<Comparison, CliError> {
+    let trials = paths
+        .iter()
+        .map(|p| Trial::read(p, correction).map_err(|e| CliError::Usage(e.to_string())))
+        .collect::<Result<Vec<_>, _>>()?;
+    let metrics: Vec<FlightMetrics> = trials.iter().map(Trial::metrics).collect();
+    Ok(Comparison {
+        scenes: paths
+            .iter()
+            .map(|p| p.file_stem().unwrap_or_default().to_string_lossy().into_owned())
+            .collect(),
+        rows: crate::compare::flight_rows(&metrics.iter().map(Some).collect::<Vec<_>>()),
+        ends: trials
+            .iter()
+            .map(|t| {
+                let i = &t.info;
+                Some(format!(
+                    "released at {:.2} s, {:?} at {:.2} s; {} frames moved back, {} missing, {} glitches, {} bridged in flight (correction {:?})",
+                    i.release_s, i.end, i.end_s, i.frames_moved_back, i.missing_frames, i.glitch_frames, i.bridged_in_flight, i.correction
+                ))
+            })
+            .collect(),
+        files: Vec::new(),
+    })
+}

@@ -1,0 +1,477 @@
+//! Motion-capture trials: the reader's time-stamp repair, release and end detection and
+//! metric extraction on synthetic trials with known answers, the attitude correction, the
+//! three real trials, and refusal of bad files.
+
+use brb::flight::{rpy, Trajectory};
+use brb::mocap::{slots, Correction, Trial, TrialEnd, QUAT_AVG, SLOT_S};
+use brb::rapier::prelude::{Rotation, Vector};
+use std::f64::consts::{PI, TAU};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const TRIALS: &str = "assets/mocap";
+
+/// One synthetic frame: capture time, position, pitch (rad, negative = nose up).
+struct True {
+    pos: [f64; 3],
+    pitch: f64,
+}
+
+/// A still hold of 1 s at 1.903 m, then from release (t = 1 s) a straight flight at 2.5 m/s
+/// forward sinking 0.5 m/s with pitch `pitch(t since release)`, until the floor, then 0.3 s
+/// on the floor.
+fn synthetic(pitch: impl Fn(f64) -> f64) -> Vec<True> {
+    let (release, v, sink, z0) = (1.0, 2.5, 0.5, 1.903);
+    let land = release + (z0 + 0.05) / sink;
+    (0..((land + 0.3) / SLOT_S) as usize)
+        .map(|i| {
+            let t = i as f64 * SLOT_S;
+            let s = (t - release).max(0.0);
+            let pos = [-4.0 + v * s, 0.1, (z0 - sink * s).max(-0.05)];
+            True {
+                pos,
+                pitch: pitch(s),
+            }
+        })
+        .collect()
+}
+
+/// The raw attitude that reads `pitch` after the left correction: quat_avg then the pitch.
+fn raw(pitch: f64) -> Rotation {
+    let [w, x, y, z] = QUAT_AVG;
+    Rotation::from_xyzw(x, y, z, w) * Rotation::from_axis_angle(Vector::Y, pitch)
+}
+
+/// Receive-side stamps: a fixed offset, +-1.5 ms of jitter, and every 53 frames a burst:
+/// two frames held back and delivered with the third, as the README describes.
+fn stamps(n: usize) -> Vec<f64> {
+    let mut s: Vec<f64> = (0..n)
+        .map(|i| 1.74e9 + i as f64 * SLOT_S + 1.5e-3 * (i as f64 * 2.3).sin())
+        .collect();
+    for b in (20..n.saturating_sub(3)).step_by(53) {
+        s[b] = s[b + 2] - 1.2e-3;
+        s[b + 1] = s[b + 2] - 0.6e-3;
+    }
+    s
+}
+
+/// Writes frames in the motion-capture CSV format (roll, pitch, yaw columns as the file
+/// has them, uncorrected).
+fn write_csv(name: &str, frames: &[(f64, [f64; 3], Rotation)]) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("brb-mocap-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut text = String::from("time,x,y,z,qx,qy,qz,qw,roll,pitch,yaw\n");
+    for (t, p, q) in frames {
+        let a = rpy(*q);
+        text.push_str(&format!(
+            "{t},{},{},{},{},{},{},{},{},{},{}\n",
+            p[0], p[1], p[2], q.x, q.y, q.z, q.w, a[0], a[1], a[2]
+        ));
+    }
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn read_synthetic(name: &str, truth: &[True], drop: &[usize]) -> Trial {
+    let st = stamps(truth.len());
+    let frames: Vec<(f64, [f64; 3], Rotation)> = truth
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| !drop.contains(i))
+        .map(|(i, f)| (st[i], f.pos, raw(f.pitch)))
+        .collect();
+    Trial::read(&write_csv(name, &frames), Correction::Left).unwrap()
+}
+
+#[test]
+fn burst_stamps_go_back_on_the_grid_and_dropouts_stay_gaps() {
+    let n = 400;
+    let st = stamps(n);
+    assert!(
+        st.windows(2).any(|w| w[1] - w[0] < 2e-3),
+        "the stamps have bursts"
+    );
+    let k = slots(&st);
+    assert_eq!(k, (0..n as i64).collect::<Vec<_>>());
+    // Three frames lost before slot 100, with no burst after them: a real dropout.
+    let kept: Vec<f64> = st
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| !(97..100).contains(i))
+        .map(|(_, t)| *t)
+        .collect();
+    let k = slots(&kept);
+    let expect: Vec<i64> = (0..n as i64).filter(|i| !(97..100).contains(i)).collect();
+    assert_eq!(k, expect);
+}
+
+/// Known forward speed, sink rate, pitch mean, oscillation amplitude and frequency.
+#[test]
+fn metrics_of_a_synthetic_trial() {
+    let (mean, amp, f) = (-20f64.to_radians(), 4f64.to_radians(), 7.0);
+    let truth = synthetic(|s| mean + amp * (TAU * f * s).sin());
+    // Two frames dropped in flight (bridged), at 2.0 s.
+    let trial = read_synthetic("glide.csv", &truth, &[200, 201]);
+    let i = &trial.info;
+    println!("{i:?}");
+    assert!((i.release_s - 1.0).abs() < 1e-9, "release {}", i.release_s);
+    assert_eq!(i.end, TrialEnd::Floor);
+    // The last frame above the contact height: z = 1.903 - 0.5 s >= 0.05.
+    let last_above = (1.853 / 0.5 / SLOT_S).floor() * SLOT_S + 1.0;
+    assert!((i.end_s - last_above).abs() < 1e-9, "end {}", i.end_s);
+    assert_eq!((i.missing_frames, i.bridged_in_flight), (2, 2));
+    assert!(i.frames_moved_back >= 2 * (truth.len() / 53 - 1));
+    let m = trial.metrics();
+    println!("{m:?}");
+    let airborne = last_above - 1.0;
+    assert!((m.airborne_s - airborne).abs() < 1e-9);
+    assert!((m.forward_distance_m - 2.5 * airborne).abs() < 1e-9);
+    assert!((m.mean_forward_speed_mps - 2.5).abs() < 1e-9);
+    assert!((m.sink_rate_mps - 0.5).abs() < 1e-9);
+    assert!(
+        (m.pitch_mean_deg + 20.0).abs() < 0.05,
+        "{}",
+        m.pitch_mean_deg
+    );
+    // The band-pass's gain at 7 Hz (2nd-order sections, each run twice) on a 4 deg sine.
+    let gain = (1.0 / (1.0 + (4.0f64 / f).powi(4))) * (1.0 / (1.0 + (f / 20.0).powi(4)));
+    let rms = gain * 4.0 / 2f64.sqrt();
+    assert!(
+        (m.pitch_osc_rms_deg / rms - 1.0).abs() < 0.05,
+        "{}",
+        m.pitch_osc_rms_deg
+    );
+    for got in [m.flap_frequency_early_hz, m.flap_frequency_late_hz] {
+        assert!((got - f).abs() < 0.1, "{got} Hz");
+    }
+    // The velocity (filtered finite differences) in mid-flight.
+    let traj = trial.trajectory();
+    let mid = traj.t.len() / 2;
+    assert!((traj.vel[mid][0] - 2.5).abs() < 0.02 && (traj.vel[mid][2] + 0.5).abs() < 0.02);
+}
+
+/// A nose-down swing of 12 deg (a half sine over 0.3 s) from a nose-up release; a roll
+/// glitch of 180 deg in one frame is dropped and does not touch pitch.
+#[test]
+fn nose_down_swing_and_a_glitch() {
+    let (p0, swing) = (-15f64.to_radians(), 12f64.to_radians());
+    let truth = synthetic(|s| {
+        p0 + if s < 0.3 {
+            swing * (PI * s / 0.3).sin()
+        } else {
+            0.0
+        }
+    });
+    let st = stamps(truth.len());
+    let frames: Vec<(f64, [f64; 3], Rotation)> = truth
+        .iter()
+        .enumerate()
+        .map(|(i, f)| {
+            let q = raw(f.pitch);
+            let q = if i == 250 {
+                q * Rotation::from_axis_angle(Vector::X, PI)
+            } else {
+                q
+            };
+            (st[i], f.pos, q)
+        })
+        .collect();
+    let trial = Trial::read(&write_csv("swing.csv", &frames), Correction::Left).unwrap();
+    assert_eq!(trial.info.glitch_frames, 1);
+    let m = trial.metrics();
+    assert!(
+        (m.nose_down_swing_deg - 12.0).abs() < 0.05,
+        "{}",
+        m.nose_down_swing_deg
+    );
+    let traj = trial.trajectory();
+    let worst = traj
+        .rpy
+        .iter()
+        .zip(traj.t.iter())
+        .map(|(r, _)| r[0].abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-6, "roll {worst} rad survives the glitch");
+}
+
+/// A chirp from 8 to 6 Hz over the flight: the sliding-window curve follows it.
+#[test]
+fn flap_frequency_curve_follows_a_chirp() {
+    let (f0, f1, span) = (8.0, 6.0, 3.0);
+    let phase = |s: f64| TAU * (f0 * s + 0.5 * (f1 - f0) / span * s * s);
+    let t: Vec<f64> = (0..=300).map(|i| i as f64 * SLOT_S).collect();
+    let traj = Trajectory {
+        t: t.clone(),
+        pos: t.iter().map(|t| [2.5 * t, 0.0, 1.9 - 0.5 * t]).collect(),
+        vel: vec![[0.0; 3]; t.len()],
+        rpy: t
+            .iter()
+            .map(|&s| [0.0, (-20.0 + 3.0 * phase(s).sin()).to_radians(), 0.0])
+            .collect(),
+    };
+    let curve = traj.flap_frequency_curve(0.5, 0.1);
+    assert_eq!(curve.len(), 26);
+    for (tc, f) in &curve {
+        let expect = f0 + (f1 - f0) * tc / span;
+        assert!(
+            (f / expect - 1.0).abs() < 0.04,
+            "{f} Hz at {tc} s, expected {expect}"
+        );
+    }
+}
+
+#[test]
+fn left_correction_zeroes_the_reference_attitude() {
+    let [w, x, y, z] = QUAT_AVG;
+    let reference = Rotation::from_xyzw(x, y, z, w);
+    let raw = rpy(reference);
+    assert!(
+        raw[0].to_degrees() < -8.0,
+        "the reference is rolled: {raw:?}"
+    );
+    for c in [Correction::Left, Correction::Right] {
+        let a = rpy(c.apply(reference));
+        assert!(a.iter().all(|v| v.abs() < 1e-12), "{c:?}: {a:?}");
+    }
+    assert_eq!(rpy(Correction::None.apply(reference)), raw);
+    // The two conventions part when the BRB turns: the reference attitude yawed by 90 deg.
+    // Right removes a body-side offset and reads a pure 90 deg yaw; left does not.
+    let turned = Rotation::from_axis_angle(Vector::Z, PI / 2.0) * reference;
+    let right = rpy(Correction::Right.apply(turned));
+    assert!(right[0].abs() < 1e-12 && right[1].abs() < 1e-12);
+    assert!((right[2] - PI / 2.0).abs() < 1e-12);
+    let left = rpy(Correction::Left.apply(turned));
+    assert!(
+        left[0].abs().max(left[1].abs()).to_degrees() > 5.0,
+        "{left:?}"
+    );
+}
+
+fn trial(name: &str, c: Correction) -> Trial {
+    Trial::read(&Path::new(TRIALS).join(name), c).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Release and end against the README's times (3.56/7.22, 2.64/5.36, 3.78/5.44 s), within
+/// 0.05 s; the grid against its table of slots and missing frames.
+#[test]
+fn real_trials_release_and_end_where_the_readme_says() {
+    for (name, release, end, how, slots, missing) in [
+        ("undulating.csv", 3.56, 7.22, TrialEnd::Floor, 1031, 40),
+        ("fixed.csv", 2.64, 5.36, TrialEnd::Floor, 691, 0),
+        ("none.csv", 3.78, 5.44, TrialEnd::TrackingLost, 545, 0),
+    ] {
+        let i = trial(name, Correction::Left).info;
+        println!("{name}: {i:?}");
+        assert!(
+            (i.release_s - release).abs() <= 0.05,
+            "{name}: release {}",
+            i.release_s
+        );
+        assert!((i.end_s - end).abs() <= 0.05, "{name}: end {}", i.end_s);
+        assert_eq!(i.end, how, "{name}");
+        assert_eq!((i.slots, i.missing_frames), (slots, missing), "{name}");
+    }
+}
+
+/// Section IV: distances about 10, 8, 5 m and airborne about 4, 3, 1 s; the no-abdomen BRB
+/// noses down. What the data say (left correction): forward (x) distances 9.39, 7.72,
+/// 4.32 m, within 15 % of the paper's; airborne 3.64, 2.71 s, within 0.5 s of 4 and 3 s,
+/// but 1.64 s without the abdomen, which leaves the tracked volume still 0.22 m up: the
+/// paper's "about 1 s" is short of it. The flapping frequency falls over the flight.
+#[test]
+fn real_trials_fly_as_the_paper_reports() {
+    let m: Vec<_> = ["undulating.csv", "fixed.csv", "none.csv"]
+        .iter()
+        .map(|n| trial(n, Correction::Left).metrics())
+        .collect();
+    for (m, (dist, time)) in m.iter().zip([(10.0, 4.0), (8.0, 3.0), (5.0, 1.0)]) {
+        println!("{m:?}");
+        assert!((m.forward_distance_m / dist - 1.0).abs() < 0.15, "{m:?}");
+        if time > 1.0 {
+            assert!((m.airborne_s - time).abs() < 0.5, "{m:?}");
+        } else {
+            assert!(m.airborne_s > 1.0 && m.airborne_s < 2.0, "{m:?}");
+        }
+    }
+    assert!(m[0].forward_distance_m > m[1].forward_distance_m);
+    assert!(m[1].forward_distance_m > m[2].forward_distance_m);
+    assert!(m[0].airborne_s > m[1].airborne_s && m[1].airborne_s > m[2].airborne_s);
+    // Nose up in flight with an abdomen (-15 to -25 deg); without it the mean is near level
+    // and the release swing nose-down is the largest.
+    assert!(m[0].pitch_mean_deg < -15.0 && m[1].pitch_mean_deg < -15.0);
+    assert!(m[2].pitch_mean_deg > -10.0);
+    assert!(m[2].nose_down_swing_deg > m[0].nose_down_swing_deg + 15.0);
+    assert!(m[2].nose_down_swing_deg > m[1].nose_down_swing_deg);
+    for m in &m[..2] {
+        assert!((6.5..8.5).contains(&m.flap_frequency_early_hz), "{m:?}");
+        assert!(
+            m.flap_frequency_late_hz < m.flap_frequency_early_hz - 0.5,
+            "{m:?}"
+        );
+    }
+    // none.csv's peak nose-down attitude after release: about +20 deg (README), at 0.55 s.
+    let none = trial("none.csv", Correction::Left).trajectory();
+    let peak = none
+        .rpy
+        .iter()
+        .zip(&none.t)
+        .filter(|(_, t)| **t < 1.0)
+        .map(|(r, _)| r[1].to_degrees())
+        .fold(f64::MIN, f64::max);
+    assert!((15.0..30.0).contains(&peak), "peak {peak} deg");
+}
+
+/// The correction changes attitude only, and pitch by about the reference's 2 deg.
+#[test]
+fn corrections_move_pitch_only() {
+    let left = trial("undulating.csv", Correction::Left).metrics();
+    let right = trial("undulating.csv", Correction::Right).metrics();
+    let none = trial("undulating.csv", Correction::None).metrics();
+    assert_eq!(left.forward_distance_m, right.forward_distance_m);
+    assert_eq!(left.airborne_s, none.airborne_s);
+    let d = left.pitch_mean_deg - none.pitch_mean_deg;
+    assert!((d + 1.4).abs() < 1.0, "left - none = {d} deg");
+    assert!((left.pitch_mean_deg - right.pitch_mean_deg).abs() > 1.0);
+}
+
+fn brb(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_brb"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn bad_trial_files_are_refused_with_exit_2() {
+    let good = std::fs::read_to_string(Path::new(TRIALS).join("fixed.csv")).unwrap();
+    let mut lines: Vec<String> = good.lines().take(50).map(String::from).collect();
+    let header = lines[0].clone();
+    let dir = std::env::temp_dir().join(format!("brb-mocap-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let write = |name: &str, text: String| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let mut cases = vec![
+        (write("empty.csv", String::new()), "empty file".to_string()),
+        (
+            write("header-only.csv", format!("{header}\n")),
+            "no data rows".into(),
+        ),
+        (
+            write(
+                "no-qw.csv",
+                lines
+                    .iter()
+                    .map(|l| l.rsplitn(5, ',').nth(4).unwrap().to_string() + "\n")
+                    .collect(),
+            ),
+            "no column `qw`".into(),
+        ),
+    ];
+    let bad_cell = |name: &str, value: &str, reason: &str| {
+        let mut l = lines.clone();
+        let mut cells: Vec<&str> = l[7].split(',').collect();
+        cells[3] = value;
+        l[7] = cells.join(",");
+        (write(name, l.join("\n")), format!(":8: {reason}"))
+    };
+    cases.push(bad_cell(
+        "text.csv",
+        "high",
+        "`z` = \"high\" is not a number",
+    ));
+    cases.push(bad_cell("nan.csv", "NaN", "`z` is not finite"));
+    cases.push(bad_cell("inf.csv", "inf", "`z` is not finite"));
+    lines[20].push_str(",1");
+    cases.push((
+        write("extra.csv", lines.join("\n")),
+        ":21: 12 fields".into(),
+    ));
+    for (path, reason) in cases {
+        let out = brb(&["mocap", path.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        println!("{err}");
+        assert_eq!(out.status.code(), Some(2), "{}: {err}", path.display());
+        assert!(
+            err.contains(path.to_str().unwrap()) && err.contains(&reason),
+            "{err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+    }
+    // validate reads the trial before it runs anything: nothing is written.
+    let out_dir = dir.join("out");
+    let out = brb(&[
+        "validate",
+        "scenes/flight-none.toml",
+        "--mocap",
+        dir.join("nan.csv").to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(!out_dir.exists());
+    // A still BRB has no release.
+    let still: String = good.lines().take(40).collect::<Vec<_>>().join("\n");
+    let out = brb(&["mocap", write("still.csv", still).to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no release"));
+}
+
+/// `brb validate` end to end on a short run: the files, and the trial's column is the
+/// trial's metrics.
+#[test]
+fn validate_writes_the_table_and_the_plots() {
+    let dir = std::env::temp_dir().join(format!("brb-validate-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = brb(&[
+        "validate",
+        "scenes/flight-none.toml",
+        "--mocap",
+        "assets/mocap/none.csv",
+        "--correction",
+        "right",
+        "--duration",
+        "0.05",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    println!("{text}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success());
+    assert!(text.contains("pitch_mean_deg") && text.contains("diff %"));
+    for suffix in [
+        ".csv",
+        ".json",
+        "-position.png",
+        "-velocity.png",
+        "-attitude.png",
+        "-trajectory.png",
+        "-flap-frequency.png",
+    ] {
+        assert!(
+            dir.join(format!("validate-flight-none{suffix}")).exists(),
+            "{suffix}"
+        );
+    }
+    assert!(dir.join("flight-none.csv").exists());
+    let json: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("validate-flight-none.json")).unwrap(),
+    )
+    .unwrap();
+    let expect = trial("none.csv", Correction::Right).metrics();
+    let rows = json["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), expect.fields().len());
+    for (row, (name, value)) in rows.iter().zip(expect.fields()) {
+        assert_eq!(row["metric"], name);
+        // serde_json's parser may be one ulp off.
+        let got = row["trial"].as_f64().unwrap();
+        assert!(
+            (got - value).abs() <= 1e-12 * value.abs(),
+            "{name}: {got} vs {value}"
+        );
+    }
+    assert_eq!(json["trial"]["correction"], "right");
+}
