@@ -144,29 +144,26 @@ impl Trajectory {
         }
     }
 
-    pub fn pitch(&self) -> Vec<f64> {
+    fn pitch(&self) -> Vec<f64> {
         self.rpy.iter().map(|r| r[1]).collect()
     }
 
-    pub fn metrics(&self) -> FlightMetrics {
-        FlightMetrics::of(&Track {
+    /// The metrics see these signals.
+    pub fn track<'a>(&'a self, pitch: &'a [f64]) -> Track<'a> {
+        Track {
             t: &self.t,
             pos: &self.pos,
-            pitch: &self.pitch(),
-        })
+            pitch,
+        }
+    }
+
+    pub fn metrics(&self) -> FlightMetrics {
+        FlightMetrics::of(&self.track(&self.pitch()))
     }
 
     /// The flapping frequency over the flight (see [`flap_frequency_curve`]).
     pub fn flap_frequency_curve(&self, window: f64, step: f64) -> Vec<(f64, f64)> {
-        flap_frequency_curve(
-            &Track {
-                t: &self.t,
-                pos: &self.pos,
-                pitch: &self.pitch(),
-            },
-            window,
-            step,
-        )
+        flap_frequency_curve(&self.track(&self.pitch()), window, step)
     }
 }
 

@@ -295,7 +295,10 @@ impl Trial {
             }
         }
         let t: Vec<f64> = (0..n).map(|i| i as f64 * SLOT_S).collect();
-        let speed = speeds(&pos);
+        let speed: Vec<f64> = velocities(&pos)
+            .iter()
+            .map(|v| v.iter().map(|c| c * c).sum::<f64>().sqrt())
+            .collect();
         let thrown = (0..n.saturating_sub(THROWN_SLOTS))
             .find(|&i| {
                 speed[i..i + THROWN_SLOTS]
@@ -370,14 +373,7 @@ impl Trial {
     /// grid, low-passed as the authors do (the filter runs over the whole trial, so its edges
     /// fall outside the flight).
     pub fn trajectory(&self) -> Trajectory {
-        let n = self.t.len();
-        let diff: Vec<[f64; 3]> = (0..n)
-            .map(|i| {
-                let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
-                let dt = (b - a).max(1) as f64 * SLOT_S;
-                std::array::from_fn(|c| (self.pos[b][c] - self.pos[a][c]) / dt)
-            })
-            .collect();
+        let diff = velocities(&self.pos);
         let smooth: Vec<Vec<f64>> = (0..3)
             .map(|c| {
                 let v: Vec<f64> = diff.iter().map(|d| d[c]).collect();
@@ -405,14 +401,14 @@ impl Trial {
     }
 }
 
-/// Speed at each slot by central differences (one-sided at the ends).
-fn speeds(pos: &[[f64; 3]]) -> Vec<f64> {
+/// Velocity at each slot by central differences (one-sided at the ends).
+fn velocities(pos: &[[f64; 3]]) -> Vec<[f64; 3]> {
     let n = pos.len();
     (0..n)
         .map(|i| {
             let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
-            let d: f64 = (0..3).map(|c| (pos[b][c] - pos[a][c]).powi(2)).sum();
-            d.sqrt() / ((b - a).max(1) as f64 * SLOT_S)
+            let dt = (b - a).max(1) as f64 * SLOT_S;
+            std::array::from_fn(|c| (pos[b][c] - pos[a][c]) / dt)
         })
         .collect()
 }
