@@ -89,13 +89,12 @@ pub fn run(opts: &CompareOptions) -> Result<(Comparison, Vec<RunOutput>), CliErr
         .collect();
     let mut files = crate::plot::write_flight_plots(&opts.out, "comparison", &named)
         .map_err(|e| CliError::Run(e.to_string()))?;
-    files.extend(results.iter().map(|r| {
-        let csv = r.csv.as_ref().expect("every run writes its CSV");
-        csv.file_name()
-            .unwrap_or_default()
-            .to_string_lossy()
-            .into_owned()
-    }));
+    files.extend(
+        results
+            .iter()
+            .filter_map(|r| r.csv.as_ref()?.file_name())
+            .map(|n| n.to_string_lossy().into_owned()),
+    );
     files.extend(["comparison.csv".to_string(), "comparison.json".to_string()]);
     comparison.files = files;
     let json = serde_json::to_string_pretty(&comparison).expect("comparison serializes");

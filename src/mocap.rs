@@ -247,6 +247,9 @@ impl Trial {
             line: 0,
             reason,
         };
+        if frames.is_empty() {
+            return Err(fail("no frames".into()));
+        }
         let stamps: Vec<f64> = frames.iter().map(|f| f.t).collect();
         let k = slots(&stamps);
         let (k0, k1) = (k[0], k[k.len() - 1]);
