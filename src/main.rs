@@ -95,6 +95,7 @@ enum Command {
         inputs: Vec<PathBuf>,
         #[arg(long, value_name = "FILE")]
         out: PathBuf,
+    },
     /// Run scenes in parallel and compare them: one table (rows: metrics, columns: scenes),
     /// DIR/comparison.{csv,json}, PNG plots of the flights, each scene's CSV.
     Compare {
@@ -267,6 +268,8 @@ fn execute(command: Command) -> Result<(), CliError> {
         Command::Merge { inputs, out } => {
             let runs = brb::sweep::merge(&inputs, &out)?;
             println!("wrote {} ({runs} runs)", out.display());
+            Ok(())
+        }
         Command::Compare {
             scenes,
             out,
