@@ -39,8 +39,8 @@ fn mass_and_centre_of_mass_match_the_paper() {
 }
 
 /// With gravity and the air off, only internal forces act (band, springs, joints): the
-/// centre of mass keeps its release velocity, to 1 cm/s over 0.2 s (rapier's loop closures
-/// do not conserve momentum exactly through the crank's dead centres: measured ~4 mm/s).
+/// centre of mass keeps its release velocity, to 5 mm/s over 0.2 s (rapier's loop closures
+/// do not conserve momentum exactly through the crank's dead centres: measured 2.1 mm/s).
 #[test]
 fn free_body_conserves_momentum() {
     let m = model(
@@ -63,7 +63,7 @@ fn free_body_conserves_momentum() {
         })
         .fold(0.0, f64::max);
     println!("release velocity {v0:?}, largest change {worst:.3e} m/s");
-    assert!(worst < 0.01, "momentum changed by {worst} m/s");
+    assert!(worst < 0.005, "momentum changed by {worst} m/s");
 }
 
 /// Unwound band, rigid wings, no air: the robot falls at g from its release until the first
