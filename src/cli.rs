@@ -4,7 +4,7 @@
 use crate::metrics::{self, Metrics};
 use crate::model::Model;
 use crate::scene::{self, SceneError};
-use crate::{output, sim};
+use crate::{output, recording, sim};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -49,12 +49,71 @@ pub fn load_model(path: &Path, sets: &[String], duration: Option<f64>) -> Result
 pub struct RunOutput {
     pub metrics: Metrics,
     pub csv: Option<PathBuf>,
+    pub rrd: Option<PathBuf>,
 }
 
-/// Runs a model and writes `DIR/NAME.csv` if `out` is given.
-pub fn run(model: &Model, out: Option<&Path>) -> Result<RunOutput, CliError> {
+/// Where a run's recording goes besides the CSV.
+#[derive(Debug, Clone, Default)]
+pub struct View {
+    /// Write `DIR/NAME.rrd` (with an output folder).
+    pub file: bool,
+    /// Stream to the viewer at this address.
+    pub connect: Option<String>,
+    /// Start a viewer and stream to it.
+    pub spawn: bool,
+}
+
+impl From<recording::RecordError> for CliError {
+    fn from(e: recording::RecordError) -> Self {
+        match e {
+            recording::RecordError::Viewer(m) => CliError::Usage(m),
+            recording::RecordError::Write(m) => CliError::Run(m),
+        }
+    }
+}
+
+/// `DIR/NAME.EXT`, or `DIR/NAME.partial.EXT` for a run that failed; removes the other, which
+/// an earlier run may have left and which would pass for this run's.
+fn result_path(dir: &Path, name: &str, ext: &str, failed: bool) -> PathBuf {
+    let (done, partial) = (
+        dir.join(format!("{name}.{ext}")),
+        dir.join(format!("{name}.partial.{ext}")),
+    );
+    let (path, other) = if failed {
+        (partial, done)
+    } else {
+        (done, partial)
+    };
+    let _ = std::fs::remove_file(other);
+    path
+}
+
+/// Runs a model, writes `DIR/NAME.csv` and `DIR/NAME.rrd` if `out` is given, and streams
+/// the recording as `view` says.
+pub fn run(model: &Model, out: Option<&Path>, view: &View) -> Result<RunOutput, CliError> {
+    if let Some(dir) = out {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| CliError::Run(format!("{}: cannot create: {e}", dir.display())))?;
+    }
+    let opts = recording::Options {
+        file: out
+            .filter(|_| view.file)
+            .map(|dir| dir.join(format!("{}.rrd", model.name))),
+        connect: view.connect.clone(),
+        spawn: view.spawn,
+    };
+    let recording = (opts.file.is_some() || opts.connect.is_some() || opts.spawn)
+        .then(|| recording::Recording::create(&model.name, &[model], &opts))
+        .transpose()?;
+    let mut recorder = recording
+        .as_ref()
+        .map(|r| r.recorder(0, model))
+        .transpose()?;
     let t0 = Instant::now();
-    let result = sim::run(model);
+    let result = match &mut recorder {
+        Some(r) => recording::run(model, r),
+        None => sim::run(model),
+    };
     let wall = t0.elapsed().as_secs_f64();
     let (run, failure) = match result {
         Ok(r) => (r, None),
@@ -63,35 +122,36 @@ pub fn run(model: &Model, out: Option<&Path>) -> Result<RunOutput, CliError> {
     let samples = &run.samples;
     let mut csv = None;
     if let Some(dir) = out {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| CliError::Run(format!("{}: cannot create: {e}", dir.display())))?;
         // A run that failed keeps what it has, under a name that says it is partial.
-        let (name, other) = (
-            format!("{}.partial.csv", model.name),
-            format!("{}.csv", model.name),
-        );
-        let (name, other) = if failure.is_some() {
-            (name, other)
-        } else {
-            (other, name)
-        };
-        // An earlier run's file under the other name would pass for this run's.
-        let _ = std::fs::remove_file(dir.join(other));
-        let path = dir.join(name);
+        let path = result_path(dir, &model.name, "csv", failure.is_some());
         output::write_csv(&path, samples)
             .map_err(|e| CliError::Run(format!("{}: {e}", path.display())))?;
         csv = Some(path);
     }
+    let mut rrd = None;
+    if let (Some(recording), Some(recorder)) = (recording, recorder) {
+        recorder.finish(&run)?;
+        let path = out.map(|dir| result_path(dir, &model.name, "rrd", failure.is_some()));
+        rrd = recording.finish(path.as_deref())?;
+    }
     if let Some(e) = failure {
-        let kept = csv
-            .map(|p| format!("; samples up to then kept in {}", p.display()))
-            .unwrap_or_default();
+        let kept: Vec<String> = csv
+            .iter()
+            .chain(&rrd)
+            .map(|p| p.display().to_string())
+            .collect();
+        let kept = if kept.is_empty() {
+            String::new()
+        } else {
+            format!("; samples up to then kept in {}", kept.join(" and "))
+        };
         return Err(CliError::Run(format!("{}: {e}{kept}", model.name)));
     }
     let window = 1.0f64.min(model.sim.duration);
     Ok(RunOutput {
         metrics: metrics::bench(model, &run, window, wall),
         csv,
+        rrd,
     })
 }
 
@@ -112,7 +172,7 @@ pub fn fill_lift_gains(
         let base_lift = match found {
             Some(j) => results[j].metrics.mean_lift_n,
             None => {
-                run(&load_model(base, sets, duration)?, None)?
+                run(&load_model(base, sets, duration)?, None, &View::default())?
                     .metrics
                     .mean_lift_n
             }

@@ -7,7 +7,7 @@ use crate::rapier::prelude::*;
 use crate::world::Builder;
 
 /// Cross-section of the square carbon rod (estimated: a 3 mm square tube).
-const ROD_SIDE: f64 = 3e-3;
+pub const ROD_SIDE: f64 = 3e-3;
 
 /// The fuselage's mass properties in the body frame: the rod's parts and the band, each a
 /// uniform bar along x, about their common centre of mass `fuselage.com_behind_nose_mm`

@@ -3,7 +3,8 @@
 //! The flow of one run: a scene file is loaded and validated ([`scene`]), compiled into an
 //! immutable [`model::Model`] in SI units, built into a rapier [`world::World`], and stepped
 //! by [`sim::Simulation`] through the stages band -> aerodynamics -> springs -> rapier ->
-//! probes -> watch. [`metrics`] reduces the samples; [`output`] writes them.
+//! probes -> watch, with [`recording`] as the last stage. [`metrics`] reduces the samples;
+//! [`output`] writes them.
 
 /// The physics engine, chosen in one place. brb runs in double precision: see the README.
 pub use rapier3d_f64 as rapier;
@@ -20,6 +21,7 @@ pub mod model;
 pub mod output;
 pub mod plot;
 pub mod probe;
+pub mod recording;
 pub mod scene;
 pub mod signal;
 pub mod sim;

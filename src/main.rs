@@ -25,7 +25,8 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
-    /// Run scenes headless: print a summary each, write DIR/NAME.csv.
+    /// Run scenes headless: print a summary each, write DIR/NAME.csv and the rerun
+    /// recording DIR/NAME.rrd.
     Run {
         #[arg(required = true)]
         scenes: Vec<PathBuf>,
@@ -40,6 +41,15 @@ enum Command {
         /// Print the metrics as one JSON object.
         #[arg(long)]
         json: bool,
+        /// Do not write DIR/NAME.rrd.
+        #[arg(long)]
+        no_record: bool,
+        /// Stream the recording to a running rerun viewer (default 127.0.0.1:9876).
+        #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:9876")]
+        connect: Option<String>,
+        /// Start the rerun viewer and stream the recording to it.
+        #[arg(long)]
+        spawn: bool,
     },
     /// The paper's clamped-bench analyses (Figs. theta, amended, moment): runs the bench
     /// variants in parallel, writes tables, JSON, PNG plots and CSVs to DIR.
@@ -90,7 +100,15 @@ fn execute(command: Command) -> Result<(), CliError> {
             duration,
             set,
             json,
+            no_record,
+            connect,
+            spawn,
         } => {
+            let view = cli::View {
+                file: !no_record,
+                connect,
+                spawn,
+            };
             // Every scene is checked before any runs, so bad input writes nothing.
             let models = scenes
                 .iter()
@@ -98,7 +116,7 @@ fn execute(command: Command) -> Result<(), CliError> {
                 .collect::<Result<Vec<_>, _>>()?;
             let mut results = models
                 .iter()
-                .map(|m| cli::run(m, Some(&out)))
+                .map(|m| cli::run(m, Some(&out), &view))
                 .collect::<Result<Vec<_>, _>>()?;
             cli::fill_lift_gains(&models, &mut results, &set, duration)?;
             for result in &results {
@@ -107,7 +125,7 @@ fn execute(command: Command) -> Result<(), CliError> {
                     println!("{line}");
                 } else {
                     println!("{}", cli::summary(&result.metrics));
-                    if let Some(p) = &result.csv {
+                    for p in result.csv.iter().chain(&result.rrd) {
                         println!("wrote {}", p.display());
                     }
                 }

@@ -254,6 +254,8 @@ pub struct SimParams {
     pub gravity: f64,
     /// Steps between samples.
     pub sample_every: usize,
+    /// Largest steps between the recording's 3D frames.
+    pub record_every: usize,
     pub max_loop_drift: f64,
     pub max_crank_step: f64,
     pub slider_layout: SliderLayout,
@@ -360,10 +362,12 @@ impl Model {
             wind: Vector::from_array(s.aero.wind_m_s),
         };
         let sim_s = &s.sim;
-        let sample_every = if sim_s.sample_hz > 0.0 {
-            ((1.0 / sim_s.sample_hz) / sim_s.dt_s).round().max(1.0) as usize
-        } else {
-            usize::MAX
+        let every = |hz: f64| {
+            if hz > 0.0 {
+                ((1.0 / hz) / sim_s.dt_s).round().max(1.0) as usize
+            } else {
+                usize::MAX
+            }
         };
         let sim = SimParams {
             dt: sim_s.dt_s,
@@ -371,7 +375,8 @@ impl Model {
             pgs_iterations: sim_s.pgs_iterations,
             duration: sim_s.duration_s,
             gravity: sim_s.gravity_m_s2,
-            sample_every,
+            sample_every: every(sim_s.sample_hz),
+            record_every: every(sim_s.record_hz),
             max_loop_drift: sim_s.max_loop_drift_mm * MM,
             max_crank_step: sim_s.max_crank_step_deg.to_radians(),
             slider_layout: sim_s.slider_layout,

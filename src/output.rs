@@ -98,7 +98,8 @@ pub fn write_atomic(
     result
 }
 
-fn temp_name(path: &Path) -> PathBuf {
+/// The temporary name `path` is written under before the rename.
+pub fn temp_name(path: &Path) -> PathBuf {
     let mut name = path
         .file_name()
         .map(|n| n.to_os_string())

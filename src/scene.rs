@@ -285,8 +285,10 @@ pub struct Sim {
     pub pgs_iterations: usize,
     pub duration_s: f64,
     pub gravity_m_s2: f64,
-    /// Rate of the CSV rows and recordings (decimated from the step).
+    /// Rate of the CSV rows and the recording's plots (decimated from the step).
     pub sample_hz: f64,
+    /// Rate of the recording's 3D frames: poses and strip forces (decimated from the step).
+    pub record_hz: f64,
     /// Loop-closure drift above which the run is stopped as diverged.
     pub max_loop_drift_mm: f64,
     /// Largest crank rotation in one step: near the crank's dead centres the light crank
@@ -705,6 +707,8 @@ impl LoadedScene {
 pub const MAX_DURATION_S: f64 = 3600.0;
 /// Most samples a run may record (176 bytes each in memory).
 pub const MAX_SAMPLES: f64 = 2e6;
+/// Most 3D frames a recording may hold (about 1.3 kB each in memory with 20 strips a wing).
+pub const MAX_FRAMES: f64 = 2e5;
 
 /// A scene name is used for file names under `--out`: no separators, no leading dot.
 fn name_ok(name: &str) -> bool {
@@ -730,6 +734,7 @@ fn name_ok(name: &str) -> bool {
 /// | `sim.max_loop_drift_mm` | (0, 10] mm | |
 /// | `sim.duration_s` | one step to [`MAX_DURATION_S`] | |
 /// | `sim.duration_s * sim.sample_hz` | at most [`MAX_SAMPLES`] | |
+/// | `sim.duration_s * sim.record_hz` | at most [`MAX_FRAMES`] | |
 /// | `wing.l7_mm` | l7 sin(Phi) < l6 | the planform closes inside the span |
 /// | `wing.i_wing_kg_m2` | m1 R_C^2 < I < m1 l6^2 | the upper bound here, the lower in `Model::compile` |
 ///
@@ -739,7 +744,7 @@ fn name_ok(name: &str) -> bool {
 /// scene name (letters, digits, `-`, `_`, `.`: it names the output files).
 fn validate(s: &LoadedScene) -> Result<(), SceneError> {
     let sc = &s.scene;
-    let positive: [(&str, f64); 32] = [
+    let positive: [(&str, f64); 33] = [
         ("thorax.l1_mm", sc.thorax.l1_mm),
         ("thorax.l2_mm", sc.thorax.l2_mm),
         ("thorax.l3_mm", sc.thorax.l3_mm),
@@ -772,6 +777,7 @@ fn validate(s: &LoadedScene) -> Result<(), SceneError> {
         ("aero.nu_m2_s", sc.aero.nu_m2_s),
         ("sim.dt_s", sc.sim.dt_s),
         ("sim.max_crank_step_deg", sc.sim.max_crank_step_deg),
+        ("sim.record_hz", sc.sim.record_hz),
     ];
     for (key, v) in positive {
         finite(s, key, v)?;
@@ -891,6 +897,13 @@ fn validate(s: &LoadedScene) -> Result<(), SceneError> {
         return Err(s.error_among(
             &["sim.sample_hz", "sim.duration_s"],
             format!("{} Hz over {} s records {rows:.0} samples, more than {MAX_SAMPLES:.0}: lower sim.sample_hz or sim.duration_s", sc.sim.sample_hz, sc.sim.duration_s),
+        ));
+    }
+    let frames = sc.sim.duration_s * sc.sim.record_hz;
+    if frames > MAX_FRAMES {
+        return Err(s.error_among(
+            &["sim.record_hz", "sim.duration_s"],
+            format!("{} Hz over {} s records {frames:.0} 3D frames, more than {MAX_FRAMES:.0}: lower sim.record_hz or sim.duration_s", sc.sim.record_hz, sc.sim.duration_s),
         ));
     }
     // The wing: a planform that closes inside the span, an inertia a mass within it can have.

@@ -499,7 +499,17 @@ pub struct Run {
 /// Runs a model for its whole duration, sampling at `model.sim.sample_every` largest steps.
 /// On divergence returns the samples so far with the error.
 pub fn run(model: &Model) -> Result<Run, (Run, SimError)> {
+    run_observed(model, |_| {})
+}
+
+/// [`run`], showing the simulation to `observe` at the start and after every step that did
+/// not diverge: the recording's hook into the loop.
+pub fn run_observed(
+    model: &Model,
+    mut observe: impl FnMut(&Simulation),
+) -> Result<Run, (Run, SimError)> {
     let mut sim = Simulation::new(model).map_err(|e| (Run::default(), e))?;
+    observe(&sim);
     let end = model.sim.duration;
     let every = model.sim.sample_every as f64 * model.sim.dt;
     let mut samples = Vec::with_capacity((end / every) as usize + 2);
@@ -520,6 +530,7 @@ pub fn run(model: &Model) -> Result<Run, (Run, SimError)> {
                 e,
             ));
         }
+        observe(&sim);
         if sim.t >= next - 1e-12 || sim.end.is_some() {
             samples.push(sim.sample());
             next += every;

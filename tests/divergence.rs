@@ -1,5 +1,6 @@
 //! The divergence watch through the binary: a run that blows up stops with exit 1, says
-//! when, what and where, and keeps what it recorded as `NAME.partial.csv` only.
+//! when, what and where, and keeps what it recorded as `NAME.partial.csv` and
+//! `NAME.partial.rrd` only.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -45,11 +46,19 @@ fn diverge(tag: &str, sets: &[&str]) -> Diverged {
         !stale.exists(),
         "a complete-looking NAME.csv was left beside the partial one"
     );
-    let names: Vec<String> = std::fs::read_dir(&out)
+    let mut names: Vec<String> = std::fs::read_dir(&out)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
-    assert_eq!(names, ["bench-undulating.partial.csv"], "{names:?}");
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "bench-undulating.partial.csv",
+            "bench-undulating.partial.rrd"
+        ],
+        "{names:?}"
+    );
     let partial_rows = text.lines().count() - 1;
     let _ = std::fs::remove_dir_all(&out);
     Diverged {

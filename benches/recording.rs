@@ -1,0 +1,79 @@
+//! The recording stage on the free flight (`scenes/flight-undulating.toml`, 5 s asked for):
+//! - `flight/simulation`: the run alone;
+//! - `flight/recorded`: the run with its recording written to an `.rrd`;
+//! - `flight/stage_alone`: only the time spent in the recording stage (frame capture after
+//!   each step, batches sent, the plots at the end, the file flushed).
+//!
+//! Criterion's throughput is in steps: microseconds per step = 1e6 / that. The flight may
+//! end early (today it tumbles and lands within a second); the lines printed before the
+//! groups give the simulated time, the steps, the frames and the file's size, and scale the
+//! size to 5 s.
+
+use brb::recording::{self, Recording};
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+fn model() -> brb::model::Model {
+    let loaded = brb::scene::load(
+        Path::new("scenes/flight-undulating.toml"),
+        &["sim.duration_s=5.0".into()],
+    )
+    .unwrap();
+    brb::model::Model::compile(&loaded).unwrap()
+}
+
+/// Runs `m` recorded to `path`; returns the time spent in the recording stage.
+fn recorded(m: &brb::model::Model, path: &Path) -> (Duration, brb::sim::Run) {
+    let opts = recording::Options {
+        file: Some(path.to_path_buf()),
+        ..Default::default()
+    };
+    let mut stage = Duration::ZERO;
+    let t0 = Instant::now();
+    let rec = Recording::create(&m.name, &[m], &opts).unwrap();
+    let mut r = rec.recorder(0, m).unwrap();
+    stage += t0.elapsed();
+    let run = brb::sim::run_observed(m, |s| {
+        let t = Instant::now();
+        r.observe(s);
+        stage += t.elapsed();
+    })
+    .unwrap_or_else(|(run, _)| run);
+    let t = Instant::now();
+    r.finish(&run).unwrap();
+    rec.finish(None).unwrap();
+    stage += t.elapsed();
+    (stage, run)
+}
+
+fn bench_recording(c: &mut Criterion) {
+    let m = model();
+    let path: PathBuf = std::env::temp_dir().join(format!("brb-bench-{}.rrd", std::process::id()));
+    let (stage, run) = recorded(&m, &path);
+    let bytes = std::fs::metadata(&path).unwrap().len() as f64;
+    let t = run.samples.last().unwrap().t;
+    eprintln!(
+        "flight-undulating: {t:.3} s simulated ({:?}), {} steps, {} samples; recording {:.2} MB = {:.2} MB per simulated second, {:.1} MB for 5 s; stage {:.2} us per step",
+        run.end,
+        run.steps,
+        run.samples.len(),
+        bytes / 1e6,
+        bytes / 1e6 / t,
+        5.0 * bytes / 1e6 / t,
+        stage.as_secs_f64() * 1e6 / run.steps as f64,
+    );
+    let mut g = c.benchmark_group("flight");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(run.steps as u64));
+    g.bench_function("simulation", |b| b.iter(|| brb::sim::run(&m)));
+    g.bench_function("recorded", |b| b.iter(|| recorded(&m, &path)));
+    g.bench_function("stage_alone", |b| {
+        b.iter_custom(|iters| (0..iters).map(|_| recorded(&m, &path).0).sum())
+    });
+    g.finish();
+    let _ = std::fs::remove_file(&path);
+}
+
+criterion_group!(benches, bench_recording);
+criterion_main!(benches);

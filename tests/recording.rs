@@ -1,0 +1,444 @@
+//! Recordings, read back with rerun's own decoder: the robot's entities and the plots are
+//! there, as many poses and scalars as the run has, the scalars equal to the CSV's; a run that
+//! fails leaves nothing under the final name; several runs share one recording.
+
+use brb::recording::{self, Recording};
+use re_chunk::Chunk;
+use re_log_types::{LogMsg, StoreKind};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// What the recording holds for one entity.
+#[derive(Debug, Default)]
+struct Entity {
+    /// Static chunks, by component name (`Boxes3D:half_sizes`...).
+    statics: Vec<Chunk>,
+    /// Rows on `sim_time`, and the chunks holding them.
+    rows: usize,
+    chunks: Vec<Chunk>,
+}
+
+impl Entity {
+    /// Every value of a component over the time-ful chunks, in time order, and their times (s).
+    fn series<T: Copy>(&self, component: re_chunk::ComponentIdentifier) -> Vec<(f64, Vec<T>)>
+    where
+        for<'a> T: re_chunk::ChunkComponentSlicer<Item<'a> = &'a [T]>,
+    {
+        let mut out = Vec::new();
+        for c in &self.chunks {
+            let times = c.timelines()[&"sim_time".into()].times_raw().to_vec();
+            for (t, v) in times.iter().zip(c.iter_slices::<T>(component)) {
+                out.push((*t as f64 * 1e-9, v.to_vec()));
+            }
+        }
+        out.sort_by(|a, b| a.0.total_cmp(&b.0));
+        out
+    }
+
+    fn has_static(&self, component: re_chunk::ComponentIdentifier) -> bool {
+        self.statics
+            .iter()
+            .any(|c| c.components().contains_component(component))
+    }
+
+    fn static_values<T: Copy>(&self, component: re_chunk::ComponentIdentifier) -> Vec<T>
+    where
+        for<'a> T: re_chunk::ChunkComponentSlicer<Item<'a> = &'a [T]>,
+    {
+        self.statics
+            .iter()
+            .flat_map(|c| {
+                c.iter_slices::<T>(component)
+                    .flatten()
+                    .copied()
+                    .collect::<Vec<_>>()
+            })
+            .collect()
+    }
+}
+
+struct Decoded {
+    entities: BTreeMap<String, Entity>,
+    /// Chunks in the blueprint store.
+    blueprint_chunks: usize,
+}
+
+/// Decodes an `.rrd` with rerun's decoder.
+fn read(path: &Path) -> Decoded {
+    let file = std::io::BufReader::new(std::fs::File::open(path).unwrap());
+    let mut entities: BTreeMap<String, Entity> = BTreeMap::new();
+    let mut blueprint_chunks = 0;
+    for msg in re_log_encoding::DecoderApp::decode_lazy(file) {
+        let LogMsg::ArrowMsg(store, arrow) = msg.expect("a valid rrd") else {
+            continue;
+        };
+        let chunk = Chunk::from_arrow_msg(&arrow).unwrap();
+        if store.kind() == StoreKind::Blueprint {
+            blueprint_chunks += 1;
+            continue;
+        }
+        let e = entities.entry(chunk.entity_path().to_string()).or_default();
+        if chunk.is_static() {
+            e.statics.push(chunk);
+        } else {
+            e.rows += chunk.num_rows();
+            e.chunks.push(chunk);
+        }
+    }
+    Decoded {
+        entities,
+        blueprint_chunks,
+    }
+}
+
+fn out_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("brb-recording-{}-{tag}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn brb(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_brb"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// The CSV as columns by header name.
+fn csv(path: &Path) -> BTreeMap<String, Vec<f64>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let mut cols: BTreeMap<String, Vec<f64>> = header.iter().map(|h| (h.clone(), vec![])).collect();
+    for line in lines {
+        for (h, cell) in header.iter().zip(line.split(',')) {
+            cols.get_mut(h)
+                .unwrap()
+                .push(cell.parse().unwrap_or(f64::NAN));
+        }
+    }
+    cols
+}
+
+fn names_in(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+const BODIES: [&str; 13] = [
+    "/brb/fuselage",
+    "/brb/thorax/left/wing_base",
+    "/brb/thorax/left/wall",
+    "/brb/thorax/left/base",
+    "/brb/thorax/right/wing_base",
+    "/brb/thorax/right/wall",
+    "/brb/thorax/right/base",
+    "/brb/crank",
+    "/brb/rod",
+    "/brb/slider",
+    "/brb/wing/left",
+    "/brb/wing/right",
+    "/brb/abdomen",
+];
+
+fn translation() -> re_chunk::ComponentIdentifier {
+    rerun::Transform3D::descriptor_translation().component
+}
+
+fn scalars() -> re_chunk::ComponentIdentifier {
+    rerun::Scalars::descriptor_scalars().component
+}
+
+/// `brb run` on the undulating bench: the entity tree with its geometry, a pose per CSV row
+/// for every body, the scalars equal to the CSV's at the CSV's times, and a blueprint.
+#[test]
+fn a_bench_run_is_recorded_beside_its_csv() {
+    let dir = out_dir("bench");
+    let d = dir.display().to_string();
+    let o = brb(&[
+        "run",
+        "scenes/bench-undulating.toml",
+        "--duration",
+        "0.04",
+        "--out",
+        &d,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        names_in(&dir),
+        ["bench-undulating.csv", "bench-undulating.rrd"]
+    );
+    let cols = csv(&dir.join("bench-undulating.csv"));
+    let rows = cols["t_s"].len();
+    assert!(rows > 30, "{rows} CSV rows");
+    let rec = read(&dir.join("bench-undulating.rrd"));
+    assert!(rec.blueprint_chunks > 0, "no blueprint");
+    assert!(rec.entities.contains_key("/world/ground"));
+    for body in BODIES {
+        let e = rec
+            .entities
+            .get(body)
+            .unwrap_or_else(|| panic!("no {body}"));
+        // sim.record_hz = sim.sample_hz: one frame per CSV row, the same decimation.
+        let poses = e.series::<[f32; 3]>(translation());
+        assert_eq!(poses.len(), rows, "{body}: poses");
+        for ((t, _), t_csv) in poses.iter().zip(&cols["t_s"]) {
+            assert!(
+                (t - t_csv).abs() < 1e-9,
+                "{body}: frame at {t} s, CSV row at {t_csv} s"
+            );
+        }
+    }
+    // Geometry, static, in each body's frame.
+    let boxes = rerun::Boxes3D::descriptor_half_sizes().component;
+    for body in [
+        "/brb/fuselage",
+        "/brb/crank",
+        "/brb/thorax/left/wall",
+        "/brb/abdomen/rings",
+    ] {
+        assert!(rec.entities[body].has_static(boxes), "{body}: no box");
+    }
+    let mesh = rerun::Mesh3D::descriptor_vertex_positions().component;
+    assert!(rec.entities["/brb/wing/left"].has_static(mesh));
+    let capsule = rerun::Capsules3D::descriptor_lengths().component;
+    assert!(rec.entities["/brb/abdomen"].has_static(capsule));
+    // The wing moves: its rotation differs between the first and the last frame.
+    let quat = rerun::Transform3D::descriptor_quaternion().component;
+    let q = rec.entities["/brb/wing/left"].series::<[f32; 4]>(quat);
+    assert!(
+        q.first().unwrap().1 != q.last().unwrap().1,
+        "the wing never turned"
+    );
+    // Strip forces: 20 arrows a frame on each wing.
+    let arrows = rerun::Arrows3D::descriptor_vectors().component;
+    let a = rec.entities["/brb/aero_1cm_per_mN/left"].series::<[f32; 3]>(arrows);
+    assert_eq!(a.len(), rows);
+    assert!(a.iter().all(|(_, v)| v.len() == 20));
+    // Every plotted series has a value per CSV row, equal to the CSV's.
+    let mut plotted = 0;
+    for (group, panels) in recording::PLOTS {
+        for (panel, _, columns) in *panels {
+            for name in *columns {
+                let path = format!("/plots/{group}/{panel}/{name}");
+                let e = rec
+                    .entities
+                    .get(&path)
+                    .unwrap_or_else(|| panic!("no {path}"));
+                assert_eq!(e.rows, rows, "{path}");
+                let values = e.series::<f64>(scalars());
+                for ((t, v), (t_csv, v_csv)) in
+                    values.iter().zip(cols["t_s"].iter().zip(&cols[*name]))
+                {
+                    assert!((t - t_csv).abs() < 1e-9, "{path}: {t} s vs {t_csv} s");
+                    assert_eq!(v[0], *v_csv, "{path} at {t} s");
+                }
+                plotted += 1;
+            }
+        }
+    }
+    assert!(plotted >= 25, "{plotted} series");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// At half the sample rate the poses are decimated, the plots are not.
+#[test]
+fn the_recording_rate_decimates_the_frames() {
+    let dir = out_dir("rate");
+    let d = dir.display().to_string();
+    let o = brb(&[
+        "run",
+        "scenes/bench-none.toml",
+        "--duration",
+        "0.04",
+        "--set",
+        "sim.record_hz=500",
+        "--out",
+        &d,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows = csv(&dir.join("bench-none.csv"))["t_s"].len();
+    let rec = read(&dir.join("bench-none.rrd"));
+    let poses = rec.entities["/brb/crank"].rows;
+    assert_eq!(poses, (rows - 1) / 2 + 1, "{rows} CSV rows");
+    assert_eq!(rec.entities["/plots/flapping/crank/crank_deg"].rows, rows);
+    // Without an abdomen there is no abdomen body, and no theta_D series.
+    assert!(!rec.entities.contains_key("/brb/abdomen"));
+    assert!(!rec
+        .entities
+        .contains_key("/plots/abdomen/theta_d/theta_d_deg"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A run that diverges keeps what it recorded as NAME.partial.rrd, readable, and leaves no
+/// NAME.rrd (an earlier one is removed) and no temporary file.
+#[test]
+fn a_failed_run_leaves_no_rrd_under_its_final_name() {
+    let dir = out_dir("failed");
+    std::fs::create_dir_all(&dir).unwrap();
+    let stale = dir.join("bench-undulating.rrd");
+    std::fs::write(&stale, b"an earlier run").unwrap();
+    let d = dir.display().to_string();
+    let o = brb(&[
+        "run",
+        "scenes/bench-undulating.toml",
+        "--duration",
+        "0.05",
+        "--set",
+        "thorax.k_mnm_per_rad=1e6",
+        "--out",
+        &d,
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("bench-undulating.partial.rrd"), "{stderr}");
+    assert_eq!(
+        names_in(&dir),
+        [
+            "bench-undulating.partial.csv",
+            "bench-undulating.partial.rrd"
+        ]
+    );
+    let rows = csv(&dir.join("bench-undulating.partial.csv"))["t_s"].len();
+    let rec = read(&dir.join("bench-undulating.partial.rrd"));
+    assert_eq!(
+        rec.entities["/plots/flapping/angles/theta_a_left_deg"].rows,
+        rows
+    );
+    assert!(rec.entities["/brb/fuselage"].rows >= 1);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `--no-record` writes the CSV only.
+#[test]
+fn no_record_writes_no_rrd() {
+    let dir = out_dir("off");
+    let d = dir.display().to_string();
+    let o = brb(&[
+        "run",
+        "scenes/bench-none.toml",
+        "--duration",
+        "0.002",
+        "--no-record",
+        "--out",
+        &d,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(names_in(&dir), ["bench-none.csv"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Two bench configurations recorded from two threads into one recording: each robot under
+/// its name, offset along y to either side, its series beside the other's in every panel and
+/// in its robot's colour.
+#[test]
+fn two_configurations_share_one_recording() {
+    let dir = out_dir("two");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("two.rrd");
+    let load = |s: &str| brb::cli::load_model(Path::new(s), &[], Some(0.02)).unwrap();
+    let models = [
+        load("scenes/bench-none.toml"),
+        load("scenes/bench-undulating.toml"),
+    ];
+    let opts = recording::Options {
+        file: Some(path.clone()),
+        ..Default::default()
+    };
+    let rec = Recording::create("two", &[&models[0], &models[1]], &opts).unwrap();
+    let rows: Vec<usize> = std::thread::scope(|scope| {
+        let handles: Vec<_> = models
+            .iter()
+            .enumerate()
+            .map(|(i, m)| {
+                let mut r = rec.recorder(i, m).unwrap();
+                scope.spawn(move || {
+                    let run = recording::run(m, &mut r).unwrap();
+                    r.finish(&run).unwrap();
+                    run.samples.len()
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    assert_eq!(rec.finish(None).unwrap(), Some(path.clone()));
+    assert_eq!(names_in(&dir), ["two.rrd"]);
+    let d = read(&path);
+    let y =
+        |name: &str| d.entities[&format!("/{name}")].static_values::<[f32; 3]>(translation())[0][1];
+    assert!(y("bench-none") < 0.0 && y("bench-undulating") > 0.0);
+    assert!(!d.entities.contains_key("/bench-none/brb/abdomen"));
+    let colour = rerun::Boxes3D::descriptor_colors().component;
+    let line = rerun::SeriesLines::descriptor_colors().component;
+    let names = rerun::SeriesLines::descriptor_names().component;
+    for (name, rows) in ["bench-none", "bench-undulating"].iter().zip(rows) {
+        assert_eq!(
+            d.entities[&format!("/{name}/brb/crank")].rows,
+            rows,
+            "{name}"
+        );
+        let series = &d.entities[&format!("/plots/flapping/crank/crank_deg/{name}")];
+        assert_eq!(series.rows, rows, "{name}");
+        let robot = d.entities[&format!("/{name}/brb/fuselage")].static_values::<u32>(colour);
+        assert_eq!(series.static_values::<u32>(line), robot, "{name}: colours");
+        let label: Vec<String> = series
+            .statics
+            .iter()
+            .flat_map(|c| {
+                c.iter_slices::<String>(names)
+                    .flatten()
+                    .map(|s| s.to_string())
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        assert!(label[0].contains(name), "{label:?}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A free flight records too: the fuselage moves, and the recorded centre of mass is the
+/// CSV's at every frame (to f32).
+#[test]
+fn a_free_flight_is_recorded() {
+    let dir = out_dir("flight");
+    let d = dir.display().to_string();
+    let o = brb(&[
+        "run",
+        "scenes/flight-undulating.toml",
+        "--duration",
+        "0.03",
+        "--out",
+        &d,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let cols = csv(&dir.join("flight-undulating.csv"));
+    let rows = cols["t_s"].len();
+    let rec = read(&dir.join("flight-undulating.rrd"));
+    let poses = rec.entities["/brb/fuselage"].series::<[f32; 3]>(translation());
+    assert_eq!(poses.len(), rows);
+    assert!(poses[0].1 != poses[rows - 1].1, "the fuselage never moved");
+    let positions = rerun::Points3D::descriptor_positions().component;
+    let com = rec.entities["/brb/com"].series::<[f32; 3]>(positions);
+    assert_eq!(com.len(), rows);
+    for (i, (t, p)) in com.iter().enumerate() {
+        for (k, axis) in ["com_x_m", "com_y_m", "com_z_m"].iter().enumerate() {
+            let v = cols[*axis][i];
+            assert!(
+                (p[0][k] as f64 - v).abs() <= 1e-6 * v.abs().max(1.0),
+                "{axis} at {t} s: {} recorded, {v} in the CSV",
+                p[0][k]
+            );
+        }
+    }
+    assert!(
+        rec.entities["/world/ground"].has_static(rerun::Boxes3D::descriptor_centers().component)
+    );
+    let z = rec.entities["/plots/flight/position/com_z_m"].series::<f64>(scalars());
+    assert_eq!(z.len(), rows);
+    let _ = std::fs::remove_dir_all(&dir);
+}
