@@ -1,23 +1,23 @@
-//! The recording stage on the free flight (`scenes/flight-undulating.toml`, 5 s asked for):
-//! - `flight/simulation`: the run alone;
-//! - `flight/recorded`: the run with its recording written to an `.rrd`;
-//! - `flight/stage_alone`: only the time spent in the recording stage (frame capture after
-//!   each step, batches sent, the plots at the end, the file flushed).
+//! The recording stage on the free flight (`scenes/flight-undulating.toml`):
+//! - first, once, the 5 s flight asked for, recorded: the line printed gives the simulated
+//!   time (the flight may end early: today it tumbles and lands within a second), the steps,
+//!   the file's size per simulated second and scaled to 5 s, and the stage's time per step;
+//! - `flight_0.2s/simulation`: the first 0.2 s of it, the run alone;
+//! - `flight_0.2s/stage_alone`: only the time spent in the recording stage over the same run
+//!   (frame capture after each step, batches sent, the plots at the end, the file flushed).
 //!
-//! Criterion's throughput is in steps: microseconds per step = 1e6 / that. The flight may
-//! end early (today it tumbles and lands within a second); the lines printed before the
-//! groups give the simulated time, the steps, the frames and the file's size, and scale the
-//! size to 5 s.
+//! Criterion's throughput is in steps: microseconds per step = 1e6 / that; the overhead is
+//! stage_alone / simulation.
 
 use brb::recording::{self, Recording};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-fn model() -> brb::model::Model {
+fn model(duration: f64) -> brb::model::Model {
     let loaded = brb::scene::load(
         Path::new("scenes/flight-undulating.toml"),
-        &["sim.duration_s=5.0".into()],
+        &[format!("sim.duration_s={duration}")],
     )
     .unwrap();
     brb::model::Model::compile(&loaded).unwrap()
@@ -48,7 +48,7 @@ fn recorded(m: &brb::model::Model, path: &Path) -> (Duration, brb::sim::Run) {
 }
 
 fn bench_recording(c: &mut Criterion) {
-    let m = model();
+    let m = model(5.0);
     let path: PathBuf = std::env::temp_dir().join(format!("brb-bench-{}.rrd", std::process::id()));
     let (stage, run) = recorded(&m, &path);
     let bytes = std::fs::metadata(&path).unwrap().len() as f64;
@@ -63,11 +63,12 @@ fn bench_recording(c: &mut Criterion) {
         5.0 * bytes / 1e6 / t,
         stage.as_secs_f64() * 1e6 / run.steps as f64,
     );
-    let mut g = c.benchmark_group("flight");
+    let m = model(0.2);
+    let (_, run) = recorded(&m, &path);
+    let mut g = c.benchmark_group("flight_0.2s");
     g.sample_size(10);
     g.throughput(Throughput::Elements(run.steps as u64));
     g.bench_function("simulation", |b| b.iter(|| brb::sim::run(&m)));
-    g.bench_function("recorded", |b| b.iter(|| recorded(&m, &path)));
     g.bench_function("stage_alone", |b| {
         b.iter_custom(|iters| (0..iters).map(|_| recorded(&m, &path).0).sum())
     });

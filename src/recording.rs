@@ -32,6 +32,8 @@ use std::path::{Path, PathBuf};
 pub const BATCH: usize = 250;
 /// Lateral spacing of the robots in a recording of several runs, m.
 pub const SPACING_M: f64 = 0.3;
+/// The floor shown in free flight around the release point (x, y), m.
+pub const FLOOR_M: [[f64; 2]; 2] = [[-1.0, -1.0], [3.0, 1.0]];
 /// Length of a strip's force arrow per newton: 1 cm per mN.
 pub const ARROW_M_PER_N: f64 = 10.0;
 /// Where the strip forces go, under the robot's prefix; the scale is in the name.
@@ -259,8 +261,10 @@ impl Recording {
         Ok(Some(path))
     }
 
-    /// The view's orientation (z up) and the floor: the arena's in free flight, a plate under
-    /// the robot on the bench; wide enough for every configuration's offset.
+    /// The view's orientation (z up) and the floor: in free flight the arena's floor, but
+    /// only [`FLOOR_M`] around the release (the arena is 16 m long: the robot would vanish
+    /// in it), a plate under the robot on the bench; wide enough for every configuration's
+    /// offset.
     fn log_world(&self, models: &[&Model]) -> Result<(), RecordError> {
         let s = &self.stream;
         s.log_static("/", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())
@@ -276,7 +280,12 @@ impl Recording {
                 -0.1,
             )
         } else {
-            (m.flight.arena_min, m.flight.arena_max, m.flight.ground_z)
+            let [lo, hi] = FLOOR_M.map(|[x, y]| Vector::new(x, y, 0.0));
+            (
+                lo.max(m.flight.arena_min),
+                hi.min(m.flight.arena_max),
+                m.flight.ground_z,
+            )
         };
         let (lo, hi) = (lo - Vector::Y * widen / 2.0, hi + Vector::Y * widen / 2.0);
         let centre = [0.5 * (lo.x + hi.x), 0.5 * (lo.y + hi.y), z - 5e-4];
@@ -597,6 +606,15 @@ impl Recorder {
                 .with_fill_mode(rerun::FillMode::Solid)
         };
         let none = Rotation::IDENTITY;
+        // A plate of `length` out along y from its body's origin, on side `i`.
+        let beam = |i: usize, length: f64| {
+            let sign = [1.0, -1.0][i];
+            plate(
+                Vector::Y * (sign * length / 2.0),
+                Vector::new(w, length, th),
+                none,
+            )
+        };
         for part in &self.parts {
             let shape = match *part {
                 Part::Fuselage => {
@@ -616,23 +634,9 @@ impl Recorder {
                 Part::Rod => plate(Vector::Z * c.l4 / 2.0, Vector::new(w, th, c.l4), none),
                 // The slider block at D, and the base plate out to C on each side.
                 Part::Slider => plate(Vector::ZERO, Vector::new(w, 2.0 * th, 2.0 * w), none),
-                Part::Base(i) => {
-                    let sign = [1.0, -1.0][i];
-                    plate(
-                        Vector::Y * (sign * t.l3 / 2.0),
-                        Vector::new(w, t.l3, th),
-                        none,
-                    )
-                }
+                Part::Base(i) => beam(i, t.l3),
                 // The wing base runs out along y from A; the wall from C at Theta (thorax.rs).
-                Part::WingBase(i) => {
-                    let sign = [1.0, -1.0][i];
-                    plate(
-                        Vector::Y * (sign * t.l1 / 2.0),
-                        Vector::new(w, t.l1, th),
-                        none,
-                    )
-                }
+                Part::WingBase(i) => beam(i, t.l1),
                 Part::Wall(i) => {
                     let sign = [1.0, -1.0][i];
                     let rot = Rotation::from_axis_angle(sign * Vector::X, t.big_theta);

@@ -98,11 +98,27 @@ fn out_dir(tag: &str) -> PathBuf {
     dir
 }
 
-fn brb(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_brb"))
-        .args(args)
+/// `brb run SCENE --duration S ARGS... --out DIR` into a fresh folder for `tag`, which an
+/// earlier run may be told to hold already by `prepare`.
+fn run_into(
+    tag: &str,
+    scene: &str,
+    duration: &str,
+    args: &[&str],
+    prepare: impl FnOnce(&Path),
+) -> (PathBuf, std::process::Output) {
+    let dir = out_dir(tag);
+    std::fs::create_dir_all(&dir).unwrap();
+    prepare(&dir);
+    let d = dir.display().to_string();
+    let mut all = vec!["run", scene, "--duration", duration];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--out", &d]);
+    let o = Command::new(env!("CARGO_BIN_EXE_brb"))
+        .args(&all)
         .output()
-        .unwrap()
+        .unwrap();
+    (dir, o)
 }
 
 /// The CSV as columns by header name.
@@ -158,16 +174,7 @@ fn scalars() -> re_chunk::ComponentIdentifier {
 /// for every body, the scalars equal to the CSV's at the CSV's times, and a blueprint.
 #[test]
 fn a_bench_run_is_recorded_beside_its_csv() {
-    let dir = out_dir("bench");
-    let d = dir.display().to_string();
-    let o = brb(&[
-        "run",
-        "scenes/bench-undulating.toml",
-        "--duration",
-        "0.04",
-        "--out",
-        &d,
-    ]);
+    let (dir, o) = run_into("bench", "scenes/bench-undulating.toml", "0.04", &[], |_| {});
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(
         names_in(&dir),
@@ -249,18 +256,13 @@ fn a_bench_run_is_recorded_beside_its_csv() {
 /// At half the sample rate the poses are decimated, the plots are not.
 #[test]
 fn the_recording_rate_decimates_the_frames() {
-    let dir = out_dir("rate");
-    let d = dir.display().to_string();
-    let o = brb(&[
-        "run",
+    let (dir, o) = run_into(
+        "rate",
         "scenes/bench-none.toml",
-        "--duration",
         "0.04",
-        "--set",
-        "sim.record_hz=500",
-        "--out",
-        &d,
-    ]);
+        &["--set", "sim.record_hz=500"],
+        |_| {},
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let rows = csv(&dir.join("bench-none.csv"))["t_s"].len();
     let rec = read(&dir.join("bench-none.rrd"));
@@ -279,21 +281,13 @@ fn the_recording_rate_decimates_the_frames() {
 /// NAME.rrd (an earlier one is removed) and no temporary file.
 #[test]
 fn a_failed_run_leaves_no_rrd_under_its_final_name() {
-    let dir = out_dir("failed");
-    std::fs::create_dir_all(&dir).unwrap();
-    let stale = dir.join("bench-undulating.rrd");
-    std::fs::write(&stale, b"an earlier run").unwrap();
-    let d = dir.display().to_string();
-    let o = brb(&[
-        "run",
+    let (dir, o) = run_into(
+        "failed",
         "scenes/bench-undulating.toml",
-        "--duration",
         "0.05",
-        "--set",
-        "thorax.k_mnm_per_rad=1e6",
-        "--out",
-        &d,
-    ]);
+        &["--set", "thorax.k_mnm_per_rad=1e6"],
+        |dir| std::fs::write(dir.join("bench-undulating.rrd"), b"an earlier run").unwrap(),
+    );
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("bench-undulating.partial.rrd"), "{stderr}");
@@ -317,17 +311,13 @@ fn a_failed_run_leaves_no_rrd_under_its_final_name() {
 /// `--no-record` writes the CSV only.
 #[test]
 fn no_record_writes_no_rrd() {
-    let dir = out_dir("off");
-    let d = dir.display().to_string();
-    let o = brb(&[
-        "run",
+    let (dir, o) = run_into(
+        "off",
         "scenes/bench-none.toml",
-        "--duration",
         "0.002",
-        "--no-record",
-        "--out",
-        &d,
-    ]);
+        &["--no-record"],
+        |_| {},
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(names_in(&dir), ["bench-none.csv"]);
     let _ = std::fs::remove_dir_all(&dir);
@@ -405,16 +395,13 @@ fn two_configurations_share_one_recording() {
 /// CSV's at every frame (to f32).
 #[test]
 fn a_free_flight_is_recorded() {
-    let dir = out_dir("flight");
-    let d = dir.display().to_string();
-    let o = brb(&[
-        "run",
+    let (dir, o) = run_into(
+        "flight",
         "scenes/flight-undulating.toml",
-        "--duration",
         "0.03",
-        "--out",
-        &d,
-    ]);
+        &[],
+        |_| {},
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let cols = csv(&dir.join("flight-undulating.csv"));
     let rows = cols["t_s"].len();
