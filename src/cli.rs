@@ -4,7 +4,7 @@
 use crate::metrics::{self, Metrics};
 use crate::model::Model;
 use crate::scene::{self, SceneError};
-use crate::{output, sim};
+use crate::{output, recording, sim};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -51,51 +51,164 @@ pub struct RunOutput {
     pub csv: Option<PathBuf>,
     /// The samples, for plots and further metrics.
     pub run: sim::Run,
+    pub rrd: Option<PathBuf>,
 }
 
-/// Runs a model and writes `DIR/NAME.csv` if `out` is given.
-pub fn run(model: &Model, out: Option<&Path>) -> Result<RunOutput, CliError> {
+/// Where a run's recording goes besides the CSV.
+#[derive(Debug, Clone, Default)]
+pub struct View {
+    /// Write `DIR/NAME.rrd` (with an output folder).
+    pub file: bool,
+    /// Stream to the viewer at this address.
+    pub connect: Option<String>,
+    /// Start a viewer and stream to it.
+    pub spawn: bool,
+}
+
+impl From<recording::RecordError> for CliError {
+    fn from(e: recording::RecordError) -> Self {
+        match e {
+            recording::RecordError::Viewer(m) => CliError::Usage(m),
+            recording::RecordError::Write(m) => CliError::Run(m),
+        }
+    }
+}
+
+/// `DIR/NAME.EXT`, or `DIR/NAME.partial.EXT` for a run that failed; removes the other, which
+/// an earlier run may have left and which would pass for this run's.
+fn result_path(dir: &Path, name: &str, ext: &str, failed: bool) -> PathBuf {
+    let (done, partial) = (
+        dir.join(format!("{name}.{ext}")),
+        dir.join(format!("{name}.partial.{ext}")),
+    );
+    let (path, other) = if failed {
+        (partial, done)
+    } else {
+        (done, partial)
+    };
+    let _ = std::fs::remove_file(other);
+    path
+}
+
+/// Runs a model, writes `DIR/NAME.csv` and `DIR/NAME.rrd` if `out` is given, and streams
+/// the recording as `view` says.
+pub fn run(model: &Model, out: Option<&Path>, view: &View) -> Result<RunOutput, CliError> {
+    let file = out.map(|dir| dir.join(format!("{}.rrd", model.name)));
+    let recording = open_recording(&model.name, &[model], file, view)?;
+    let recorder = recording
+        .as_ref()
+        .map(|r| r.recorder(0, model))
+        .transpose()?;
+    let (output, failure) = simulate(model, out, recorder)?;
+    let rrd = finish_recording(recording, out, &model.name, failure.is_some())?;
+    conclude(model, output, rrd, failure)
+}
+
+/// Opens the recording `name` of the runs of `models` as `view` says (`file` is where the
+/// `.rrd` goes when files are on), or none if nothing is to be recorded.
+pub fn open_recording(
+    name: &str,
+    models: &[&Model],
+    file: Option<PathBuf>,
+    view: &View,
+) -> Result<Option<recording::Recording>, CliError> {
+    if let Some(dir) = file.as_ref().and_then(|f| f.parent()) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| CliError::Run(format!("{}: cannot create: {e}", dir.display())))?;
+    }
+    let opts = recording::Options {
+        file: file.filter(|_| view.file),
+        connect: view.connect.clone(),
+        spawn: view.spawn,
+    };
+    Ok(
+        (opts.file.is_some() || opts.connect.is_some() || opts.spawn)
+            .then(|| recording::Recording::create(name, models, &opts))
+            .transpose()?,
+    )
+}
+
+/// Flushes a recording and gives its file its final name, `DIR/NAME.rrd`, or
+/// `DIR/NAME.partial.rrd` if a run `failed`.
+pub fn finish_recording(
+    recording: Option<recording::Recording>,
+    out: Option<&Path>,
+    name: &str,
+    failed: bool,
+) -> Result<Option<PathBuf>, CliError> {
+    let Some(recording) = recording else {
+        return Ok(None);
+    };
+    let path = out.map(|dir| result_path(dir, name, "rrd", failed));
+    Ok(recording.finish(path.as_deref())?)
+}
+
+/// Runs a model with `recorder` as the loop's last stage, writes `DIR/NAME.csv` (or
+/// `NAME.partial.csv` for a run that failed) and hands the recorder the run. The recording
+/// it belongs to is the caller's to finish; a failure comes back beside the output.
+pub fn simulate(
+    model: &Model,
+    out: Option<&Path>,
+    recorder: Option<recording::Recorder>,
+) -> Result<(RunOutput, Option<sim::SimError>), CliError> {
+    if let Some(dir) = out {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| CliError::Run(format!("{}: cannot create: {e}", dir.display())))?;
+    }
+    let mut recorder = recorder;
     let t0 = Instant::now();
-    let result = sim::run(model);
+    let result = match &mut recorder {
+        Some(r) => recording::run(model, r),
+        None => sim::run(model),
+    };
     let wall = t0.elapsed().as_secs_f64();
     let (run, failure) = match result {
         Ok(r) => (r, None),
         Err((r, e)) => (r, Some(e)),
     };
-    let samples = &run.samples;
     let mut csv = None;
     if let Some(dir) = out {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| CliError::Run(format!("{}: cannot create: {e}", dir.display())))?;
-        // A run that failed keeps what it has, under a name that says it is partial.
-        let (name, other) = (
-            format!("{}.partial.csv", model.name),
-            format!("{}.csv", model.name),
-        );
-        let (name, other) = if failure.is_some() {
-            (name, other)
-        } else {
-            (other, name)
-        };
-        // An earlier run's file under the other name would pass for this run's.
-        let _ = std::fs::remove_file(dir.join(other));
-        let path = dir.join(name);
-        output::write_csv(&path, samples)
+        let path = result_path(dir, &model.name, "csv", failure.is_some());
+        output::write_csv(&path, &run.samples)
             .map_err(|e| CliError::Run(format!("{}: {e}", path.display())))?;
         csv = Some(path);
     }
-    if let Some(e) = failure {
-        let kept = csv
-            .map(|p| format!("; samples up to then kept in {}", p.display()))
-            .unwrap_or_default();
-        return Err(CliError::Run(format!("{}: {e}{kept}", model.name)));
+    if let Some(recorder) = recorder {
+        recorder.finish(&run)?;
     }
     let window = 1.0f64.min(model.sim.duration);
-    Ok(RunOutput {
+    let output = RunOutput {
         metrics: metrics::bench(model, &run, window, wall),
         csv,
         run,
-    })
+        rrd: None,
+    };
+    Ok((output, failure))
+}
+
+/// A run's result: its output with the recording that holds it, or the failure with the
+/// files that keep what it did.
+pub fn conclude(
+    model: &Model,
+    output: RunOutput,
+    rrd: Option<PathBuf>,
+    failure: Option<sim::SimError>,
+) -> Result<RunOutput, CliError> {
+    if let Some(e) = failure {
+        let kept: Vec<String> = output
+            .csv
+            .iter()
+            .chain(&rrd)
+            .map(|p| p.display().to_string())
+            .collect();
+        let kept = if kept.is_empty() {
+            String::new()
+        } else {
+            format!("; samples up to then kept in {}", kept.join(" and "))
+        };
+        return Err(CliError::Run(format!("{}: {e}{kept}", model.name)));
+    }
+    Ok(RunOutput { rrd, ..output })
 }
 
 /// Fills `lift_gain_pct` of every result whose scene names a baseline: from the baseline's
@@ -115,7 +228,7 @@ pub fn fill_lift_gains(
         let base_lift = match found {
             Some(j) => results[j].metrics.mean_lift_n,
             None => {
-                run(&load_model(base, sets, duration)?, None)?
+                run(&load_model(base, sets, duration)?, None, &View::default())?
                     .metrics
                     .mean_lift_n
             }

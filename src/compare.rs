@@ -3,10 +3,14 @@
 
 use crate::cli::{self, CliError, RunOutput};
 use crate::flight::{FlightMetrics, Trajectory};
+use crate::model::Model;
 use crate::output;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::path::PathBuf;
+
+/// The name of the comparison's recording, `DIR/comparison.rrd`.
+const RECORDING: &str = "comparison";
 
 #[derive(Debug, Clone, Default)]
 pub struct CompareOptions {
@@ -16,6 +20,8 @@ pub struct CompareOptions {
     pub duration: Option<f64>,
     /// Runs at a time (None: one per core).
     pub jobs: Option<usize>,
+    /// The recording of all runs, `DIR/comparison.rrd`.
+    pub view: cli::View,
 }
 
 /// One metric across the scenes (NaN where a scene has no such value, e.g. flight metrics
@@ -65,16 +71,33 @@ pub fn run(opts: &CompareOptions) -> Result<(Comparison, Vec<RunOutput>), CliErr
         .num_threads(opts.jobs.unwrap_or(0))
         .build()
         .map_err(|e| CliError::Run(e.to_string()))?;
+    // One recording holds all runs, side by side in space and overlaid in the plots.
+    let refs: Vec<&Model> = models.iter().collect();
+    let file = Some(opts.out.join(format!("{RECORDING}.rrd")));
+    let recording = cli::open_recording(RECORDING, &refs, file, &opts.view)?;
+    let recorders = (0..models.len())
+        .map(|i| {
+            recording
+                .as_ref()
+                .map(|r| r.recorder(i, &models[i]))
+                .transpose()
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     // Collected in input order, whatever order the runs finish in.
-    let results = pool.install(|| {
+    let outcomes = pool.install(|| {
         models
             .par_iter()
-            .map(|m| cli::run(m, Some(&opts.out)))
+            .zip(recorders)
+            .map(|(m, r)| cli::simulate(m, Some(&opts.out), r))
             .collect::<Result<Vec<_>, _>>()
     })?;
-
-    // RECORDING: the lead adds "record all runs into one .rrd" here (src/recording.rs), from
-    // `models` and `results` (in input order), before the comparison's files are written.
+    let failed = outcomes.iter().any(|(_, f)| f.is_some());
+    let rrd = cli::finish_recording(recording, Some(&opts.out), RECORDING, failed)?;
+    let results = models
+        .iter()
+        .zip(outcomes)
+        .map(|(m, (output, failure))| cli::conclude(m, output, rrd.clone(), failure))
+        .collect::<Result<Vec<_>, _>>()?;
 
     let mut comparison = table_of(&results);
     let flights: Vec<Trajectory> = results
@@ -93,6 +116,11 @@ pub fn run(opts: &CompareOptions) -> Result<(Comparison, Vec<RunOutput>), CliErr
         results
             .iter()
             .filter_map(|r| r.csv.as_ref()?.file_name())
+            .map(|n| n.to_string_lossy().into_owned()),
+    );
+    files.extend(
+        rrd.iter()
+            .filter_map(|p| p.file_name())
             .map(|n| n.to_string_lossy().into_owned()),
     );
     files.extend(["comparison.csv".to_string(), "comparison.json".to_string()]);

@@ -7,7 +7,7 @@ use crate::rapier::prelude::*;
 use crate::world::Builder;
 
 /// Cross-section of the square carbon rod (estimated: a 3 mm square tube).
-const ROD_SIDE: f64 = 3e-3;
+pub const ROD_SIDE: f64 = 3e-3;
 
 /// The fuselage body's own centre of mass in the robot frame: `fuselage.com_behind_nose_mm`
 /// behind the nose (fitted so the whole robot's centre of mass lies at Table III's d_c).

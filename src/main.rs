@@ -17,6 +17,30 @@ struct Args {
     command: Command,
 }
 
+/// Where a run's rerun recording goes.
+#[derive(clap::Args)]
+struct ViewArgs {
+    /// Do not write the .rrd recording.
+    #[arg(long)]
+    no_record: bool,
+    /// Stream the recording to a running rerun viewer (default 127.0.0.1:9876).
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:9876")]
+    connect: Option<String>,
+    /// Start the rerun viewer and stream the recording to it.
+    #[arg(long)]
+    spawn: bool,
+}
+
+impl From<ViewArgs> for cli::View {
+    fn from(v: ViewArgs) -> Self {
+        cli::View {
+            file: !v.no_record,
+            connect: v.connect,
+            spawn: v.spawn,
+        }
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Validate a scene file (and its includes) without running it.
@@ -26,7 +50,8 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
-    /// Run scenes headless: print a summary each, write DIR/NAME.csv.
+    /// Run scenes headless: print a summary each, write DIR/NAME.csv and the rerun
+    /// recording DIR/NAME.rrd.
     Run {
         #[arg(required = true)]
         scenes: Vec<PathBuf>,
@@ -41,6 +66,8 @@ enum Command {
         /// Print the metrics as one JSON object.
         #[arg(long)]
         json: bool,
+        #[command(flatten)]
+        view: ViewArgs,
     },
     /// The paper's clamped-bench analyses (Figs. theta, amended, moment): runs the bench
     /// variants in parallel, writes tables, JSON, PNG plots and CSVs to DIR.
@@ -114,6 +141,8 @@ enum Command {
         duration: Option<f64>,
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        #[command(flatten)]
+        view: ViewArgs,
     },
     /// Run a free-flight scene and compare it with a motion-capture trial: a table
     /// sim | trial, DIR/validate-NAME.{csv,json}, PNG plots of both flights overlaid.
@@ -177,7 +206,9 @@ fn execute(command: Command) -> Result<(), CliError> {
             duration,
             set,
             json,
+            view,
         } => {
+            let view = cli::View::from(view);
             // Every scene is checked before any runs, so bad input writes nothing.
             let models = scenes
                 .iter()
@@ -185,7 +216,7 @@ fn execute(command: Command) -> Result<(), CliError> {
                 .collect::<Result<Vec<_>, _>>()?;
             let mut results = models
                 .iter()
-                .map(|m| cli::run(m, Some(&out)))
+                .map(|m| cli::run(m, Some(&out), &view))
                 .collect::<Result<Vec<_>, _>>()?;
             cli::fill_lift_gains(&models, &mut results, &set, duration)?;
             for result in &results {
@@ -194,7 +225,7 @@ fn execute(command: Command) -> Result<(), CliError> {
                     println!("{line}");
                 } else {
                     println!("{}", cli::summary(&result.metrics));
-                    if let Some(p) = &result.csv {
+                    for p in result.csv.iter().chain(&result.rrd) {
                         println!("wrote {}", p.display());
                     }
                 }
@@ -277,6 +308,7 @@ fn execute(command: Command) -> Result<(), CliError> {
             jobs,
             duration,
             set,
+            view,
         } => {
             let opts = brb::compare::CompareOptions {
                 scenes,
@@ -284,6 +316,7 @@ fn execute(command: Command) -> Result<(), CliError> {
                 sets: set,
                 duration,
                 jobs,
+                view: view.into(),
             };
             let (comparison, _) = brb::compare::run(&opts)?;
             if json {

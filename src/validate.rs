@@ -109,7 +109,9 @@ pub fn run(opts: &ValidateOptions) -> Result<Validation, CliError> {
     }
     let trial =
         Trial::read(&opts.mocap, opts.correction).map_err(|e| CliError::Usage(e.to_string()))?;
-    let result = cli::run(&model, Some(&opts.out))?;
+    // The trial is not in the recording yet, so validate writes none.
+    let no_recording = cli::View::default();
+    let result = cli::run(&model, Some(&opts.out), &no_recording)?;
     let sim = Trajectory::of_samples(&result.run.samples);
     let measured = trial.trajectory();
     let mut report = compare(

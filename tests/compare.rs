@@ -73,13 +73,18 @@ fn one_job_and_two_jobs_write_the_same_bytes() {
         "flight-none.csv",
         "flight-fixed.csv",
         "flight-undulating.csv",
+        "comparison.rrd",
     ] {
         assert!(names.contains(&want), "{want} missing from {names:?}");
     }
     assert_eq!(fa.len(), fb.len());
     for (x, y) in fa.iter().zip(&fb) {
         assert_eq!(x.0, y.0);
-        assert!(x.1 == y.1, "{} differs between --jobs 1 and --jobs 2", x.0);
+        // rerun gives every recording, chunk and row a fresh id: its data are compared in
+        // tests/recording.rs, not its bytes.
+        if !x.0.ends_with(".rrd") {
+            assert!(x.1 == y.1, "{} differs between --jobs 1 and --jobs 2", x.0);
+        }
     }
     // The JSON's columns follow the input and hold the runs' metrics (0.05 s each).
     let json: serde_json::Value =
