@@ -3,7 +3,7 @@
 use brb::cli::{self, CliError};
 use brb::mocap::Correction;
 use clap::{Parser, Subcommand};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -319,17 +319,13 @@ fn execute(command: Command) -> Result<(), CliError> {
                 view: view.into(),
             };
             let (comparison, _) = brb::compare::run(&opts)?;
-            if json {
-                println!(
-                    "{}",
-                    serde_json::to_string(&comparison).expect("serializes")
-                );
-            } else {
-                print!("{}", brb::compare::table(&comparison));
-                for f in &comparison.files {
-                    println!("wrote {}", out.join(f).display());
-                }
-            }
+            report(
+                json,
+                &comparison,
+                &brb::compare::table(&comparison),
+                &out,
+                &comparison.files,
+            );
             Ok(())
         }
         Command::Validate {
@@ -350,14 +346,7 @@ fn execute(command: Command) -> Result<(), CliError> {
                 duration,
             };
             let v = brb::validate::run(&opts)?;
-            if json {
-                println!("{}", serde_json::to_string(&v).expect("serializes"));
-            } else {
-                print!("{}", brb::validate::table(&v));
-                for f in &v.files {
-                    println!("wrote {}", out.join(f).display());
-                }
-            }
+            report(json, &v, &brb::validate::table(&v), &out, &v.files);
             Ok(())
         }
         Command::Mocap {
@@ -366,12 +355,21 @@ fn execute(command: Command) -> Result<(), CliError> {
             json,
         } => {
             let c = brb::validate::trials(&files, correction)?;
-            if json {
-                println!("{}", serde_json::to_string(&c).expect("serializes"));
-            } else {
-                print!("{}", brb::compare::table(&c));
-            }
+            report(json, &c, &brb::compare::table(&c), Path::new(""), &[]);
             Ok(())
+        }
+    }
+}
+
+/// Prints a command's result: as one JSON object, or as its table and the files it wrote
+/// (relative to `out`).
+fn report(json: bool, value: &impl serde::Serialize, table: &str, out: &Path, files: &[String]) {
+    if json {
+        println!("{}", serde_json::to_string(value).expect("serializes"));
+    } else {
+        print!("{table}");
+        for f in files {
+            println!("wrote {}", out.join(f).display());
         }
     }
 }
