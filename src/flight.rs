@@ -115,6 +115,11 @@ pub fn rpy(q: Rotation) -> [f64; 3] {
     ]
 }
 
+/// The rotation whose [`rpy`] is `[roll, pitch, yaw]`.
+pub fn rotation_of_rpy([roll, pitch, yaw]: [f64; 3]) -> Rotation {
+    Rotation::from_euler(crate::rapier::glamx::EulerRot::ZYX, yaw, pitch, roll)
+}
+
 /// A flight as the metrics see it: times, centre-of-mass positions and pitch, the signals
 /// that a simulation and a motion-capture trial both have.
 pub struct Track<'a> {
@@ -271,5 +276,23 @@ impl FlightMetrics {
             flap_frequency_early_hz: beats(track, &band, t0, t0 + airborne / 3.0),
             flap_frequency_late_hz: beats(track, &band, t1 - airborne / 3.0, t1),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rotation_of_rpy_inverts_rpy() {
+        for angles in [[0.3, -0.4, 1.2], [-1.0, 0.7, -2.5], [0.0, -1.2, 3.0]] {
+            let back = rpy(rotation_of_rpy(angles));
+            for (a, b) in angles.iter().zip(back) {
+                assert!((a - b).abs() < 1e-12, "{angles:?} -> {back:?}");
+            }
+        }
+        // Negative pitch is nose up: the body's x axis gains world z.
+        let nose = rotation_of_rpy([0.0, -0.3, 0.0]) * Vector::X;
+        assert!(nose.z > 0.0);
     }
 }

@@ -145,7 +145,8 @@ enum Command {
         view: ViewArgs,
     },
     /// Run a free-flight scene and compare it with a motion-capture trial: a table
-    /// sim | trial, DIR/validate-NAME.{csv,json}, PNG plots of both flights overlaid.
+    /// sim | trial, DIR/validate-NAME.{csv,json}, PNG plots of both flights overlaid, and the
+    /// recording DIR/validate-NAME.rrd with the trial beside the simulation.
     Validate {
         scene: PathBuf,
         /// The trial, in the motion-capture CSV format (assets/mocap/README.md).
@@ -165,6 +166,8 @@ enum Command {
         duration: Option<f64>,
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        #[command(flatten)]
+        view: ViewArgs,
     },
     /// Read motion-capture trials and print their flight metrics (no simulation).
     Mocap {
@@ -336,6 +339,7 @@ fn execute(command: Command) -> Result<(), CliError> {
             json,
             duration,
             set,
+            view,
         } => {
             let opts = brb::validate::ValidateOptions {
                 scene,
@@ -344,6 +348,7 @@ fn execute(command: Command) -> Result<(), CliError> {
                 correction,
                 sets: set,
                 duration,
+                view: view.into(),
             };
             let v = brb::validate::run(&opts)?;
             report(json, &v, &brb::validate::table(&v), &out, &v.files);

@@ -14,6 +14,7 @@
 //! threads): each robot then sits under `/NAME`, offset along y, its series under
 //! `/plots/GROUP/PANEL/COLUMN/NAME`, drawn in the same colour as its robot.
 
+use crate::flight::Trajectory;
 use crate::model::Model;
 use crate::output;
 use crate::rapier::prelude::*;
@@ -259,6 +260,83 @@ impl Recording {
             RecordError::Write(format!("{}: {e}", path.display()))
         })?;
         Ok(Some(path))
+    }
+
+    /// A measured flight beside the simulated one (`brb validate`): under `/mocap`, its path
+    /// and a body frame that follows its position and attitude frame by frame, and its
+    /// position, velocity and attitude as `trial` series in the flight panels. It is shifted
+    /// horizontally so that it is released where the simulation is, `release` (the
+    /// simulation's centre of mass at t = 0), as the PNG plots do; its height is as measured.
+    /// `length` is the body frame's drawn length, m (the fuselage's).
+    pub fn log_trial(
+        &self,
+        trial: &Trajectory,
+        release: [f64; 3],
+        length: f64,
+    ) -> Result<(), RecordError> {
+        let s = &self.stream;
+        let Some(p0) = trial.pos.first() else {
+            return Ok(());
+        };
+        let shift = [release[0] - p0[0], release[1] - p0[1], 0.0];
+        let pos: Vec<[f64; 3]> = trial
+            .pos
+            .iter()
+            .map(|p| std::array::from_fn(|c| p[c] + shift[c]))
+            .collect();
+        let grey = rerun::Color::from_rgb(90, 90, 90);
+        let path = LineStrips3D::new([pos.iter().map(|p| f32s(*p)).collect::<Vec<_>>()])
+            .with_colors([grey])
+            .with_radii([rerun::Radius::new_ui_points(1.5)]);
+        s.log_static("mocap/trajectory", &path).map_err(write_err)?;
+        // The tracked rigid body: its origin and its x axis (the fuselage) drawn behind it.
+        let body = Boxes3D::from_centers_and_half_sizes(
+            [[-0.5 * length as f32, 0.0, 0.0]],
+            [[0.5 * length as f32, 0.004, 0.004]],
+        )
+        .with_colors([grey])
+        .with_fill_mode(rerun::FillMode::Solid);
+        s.log_static("mocap/body", &body).map_err(write_err)?;
+        let times = || TimeColumn::new_duration_secs(TIMELINE, trial.t.iter().copied());
+        let rotations = trial.rpy.iter().map(|r| {
+            rerun::Quaternion::from_xyzw(f32s(crate::flight::rotation_of_rpy(*r).to_array()))
+        });
+        let pose = Transform3D::update_fields()
+            .with_many_translation(pos.iter().map(|p| f32s(*p)))
+            .with_many_quaternion(rotations)
+            .columns_of_unit_batches()
+            .map_err(write_err)?;
+        s.send_columns("mocap/body", [times()], pose)
+            .map_err(write_err)?;
+        let panels: [(&str, [&str; 3], Vec<[f64; 3]>); 3] = [
+            ("position", ["x_m", "y_m", "z_m"], pos),
+            (
+                "velocity",
+                ["vel_x_m_s", "vel_y_m_s", "vel_z_m_s"],
+                trial.vel.clone(),
+            ),
+            (
+                "attitude",
+                ["roll_deg", "pitch_deg", "yaw_deg"],
+                trial.rpy.iter().map(|r| r.map(f64::to_degrees)).collect(),
+            ),
+        ];
+        for (panel, names, values) in panels {
+            for (k, name) in names.iter().enumerate() {
+                let entity = format!("plots/flight/{panel}/trial_{name}");
+                let shade = (90 + 50 * k) as u8;
+                let style = SeriesLines::new()
+                    .with_names([format!("trial {name}")])
+                    .with_colors([rerun::Color::from_rgb(shade, shade, shade)]);
+                s.log_static(entity.as_str(), &style).map_err(write_err)?;
+                let column = Scalars::new(values.iter().map(|v| v[k]))
+                    .columns_of_unit_batches()
+                    .map_err(write_err)?;
+                s.send_columns(entity.as_str(), [times()], column)
+                    .map_err(write_err)?;
+            }
+        }
+        Ok(())
     }
 
     /// The view's orientation (z up) and the floor: in free flight the arena's floor, but

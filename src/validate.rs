@@ -23,6 +23,7 @@ pub struct ValidateOptions {
     pub correction: Correction,
     pub sets: Vec<String>,
     pub duration: Option<f64>,
+    pub view: cli::View,
 }
 
 /// One metric, simulated and measured.
@@ -98,7 +99,8 @@ pub struct Validation {
 }
 
 /// Reads the trial and the scene (bad input writes nothing), runs the scene, compares, writes
-/// `DIR/validate-NAME.{csv,json}`, the plots and the scene's CSV.
+/// `DIR/validate-NAME.{csv,json,rrd}` (the recording holds the trial beside the simulation), the
+/// plots and the scene's CSV.
 pub fn run(opts: &ValidateOptions) -> Result<Validation, CliError> {
     let model = cli::load_model(&opts.scene, &opts.sets, opts.duration)?;
     if model.fuselage.clamped {
@@ -109,11 +111,21 @@ pub fn run(opts: &ValidateOptions) -> Result<Validation, CliError> {
     }
     let trial =
         Trial::read(&opts.mocap, opts.correction).map_err(|e| CliError::Usage(e.to_string()))?;
-    // The trial is not in the recording yet, so validate writes none.
-    let no_recording = cli::View::default();
-    let result = cli::run(&model, Some(&opts.out), &no_recording)?;
-    let sim = Trajectory::of_samples(&result.run.samples);
+    let name = format!("validate-{}", model.name);
+    let file = opts.out.join(format!("{name}.rrd"));
+    let recording = cli::open_recording(&name, &[&model], Some(file), &opts.view)?;
+    let recorder = recording
+        .as_ref()
+        .map(|r| r.recorder(0, &model))
+        .transpose()?;
+    let (output, failure) = cli::simulate(&model, Some(&opts.out), recorder)?;
+    let sim = Trajectory::of_samples(&output.run.samples);
     let measured = trial.trajectory();
+    if let (Some(r), Some(first)) = (&recording, output.run.samples.first()) {
+        r.log_trial(&measured, first.com, model.fuselage.rod_length)?;
+    }
+    let rrd = cli::finish_recording(recording, Some(&opts.out), &name, failure.is_some())?;
+    let result = cli::conclude(&model, output, rrd, failure)?;
     let mut report = compare(
         &model.name,
         &sim,
@@ -123,10 +135,10 @@ pub fn run(opts: &ValidateOptions) -> Result<Validation, CliError> {
         result.metrics.flight_end.clone(),
     );
     report.files.extend(
-        result
-            .csv
-            .as_ref()
-            .and_then(|p| p.file_name())
+        [&result.csv, &result.rrd]
+            .into_iter()
+            .flatten()
+            .filter_map(|p| p.file_name())
             .map(|n| n.to_string_lossy().into_owned()),
     );
     write_outputs(&opts.out, report, &sim, &measured)

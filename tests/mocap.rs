@@ -450,6 +450,7 @@ fn validate_writes_the_table_and_the_plots() {
         "-attitude.png",
         "-trajectory.png",
         "-flap-frequency.png",
+        ".rrd",
     ] {
         assert!(
             dir.join(format!("validate-flight-none{suffix}")).exists(),

@@ -429,3 +429,74 @@ fn a_free_flight_is_recorded() {
     assert_eq!(z.len(), rows);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `brb validate` records the trial beside the simulation: its body frame at every trial
+/// frame, released where the simulation is, with the trial's attitude; its path; and its
+/// series in the flight panels equal to the trial's.
+#[test]
+fn validate_records_the_trial_beside_the_simulation() {
+    let dir = out_dir("validate");
+    let o = Command::new(env!("CARGO_BIN_EXE_brb"))
+        .args([
+            "validate",
+            "scenes/flight-undulating.toml",
+            "--mocap",
+            "assets/mocap/undulating.csv",
+            "--duration",
+            "0.03",
+            "--out",
+            dir.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let trial = brb::mocap::Trial::read(
+        Path::new("assets/mocap/undulating.csv"),
+        brb::mocap::Correction::Left,
+    )
+    .unwrap()
+    .trajectory();
+    let cols = csv(&dir.join("flight-undulating.csv"));
+    let rec = read(&dir.join("validate-flight-undulating.rrd"));
+    let sim = rec.entities["/brb/fuselage"].series::<[f32; 3]>(translation());
+    assert_eq!(sim.len(), cols["t_s"].len());
+    let body = &rec.entities["/mocap/body"];
+    let at = body.series::<[f32; 3]>(translation());
+    assert_eq!(at.len(), trial.t.len());
+    let close = |a: f32, b: f64| (a as f64 - b).abs() <= 1e-5 * b.abs().max(1.0);
+    // Released where the simulation is, horizontally; at its own height.
+    let (x0, y0) = (cols["com_x_m"][0], cols["com_y_m"][0]);
+    for (i, (t, p)) in at.iter().enumerate() {
+        assert!(close(*t as f32, trial.t[i]), "frame {i}: {t} s");
+        let want = [
+            trial.pos[i][0] - trial.pos[0][0] + x0,
+            trial.pos[i][1] - trial.pos[0][1] + y0,
+            trial.pos[i][2],
+        ];
+        for k in 0..3 {
+            assert!(close(p[0][k], want[k]), "frame {i}: {:?} vs {want:?}", p[0]);
+        }
+    }
+    let quaternion = rerun::Transform3D::descriptor_quaternion().component;
+    let q = body.series::<[f32; 4]>(quaternion);
+    assert_eq!(q.len(), trial.t.len());
+    for (i, (_, q)) in q.iter().enumerate().step_by(20) {
+        let [x, y, z, w] = q[0].map(f64::from);
+        let rpy = brb::flight::rpy(brb::rapier::prelude::Rotation::from_xyzw(x, y, z, w));
+        for k in 0..3 {
+            assert!(
+                (rpy[k] - trial.rpy[i][k]).abs() < 1e-5,
+                "frame {i}: {rpy:?} vs {:?}",
+                trial.rpy[i]
+            );
+        }
+    }
+    assert!(rec.entities["/mocap/trajectory"]
+        .has_static(rerun::LineStrips3D::descriptor_strips().component));
+    let pitch = rec.entities["/plots/flight/attitude/trial_pitch_deg"].series::<f64>(scalars());
+    assert_eq!(pitch.len(), trial.t.len());
+    for (i, (_, v)) in pitch.iter().enumerate() {
+        assert!((v[0] - trial.rpy[i][1].to_degrees()).abs() < 1e-9);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
