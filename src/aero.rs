@@ -134,10 +134,10 @@ pub struct WingLoads {
 pub struct Stage {
     /// U_ref of Re: fixed, or f l of the last completed stroke cycle (Eq. 12).
     pub u_ref: f64,
-    /// Distance travelled by the point at R2 since release and since the cycle began.
-    travelled: f64,
-    cycle_travelled: f64,
-    cycle_start: Option<f64>,
+    /// Distance travelled by the point at R2 since release, m.
+    pub travelled: f64,
+    /// When the current stroke cycle began (a maximum of theta_A), and `travelled` then.
+    cycle_start: Option<(f64, f64)>,
     pub loads: [WingLoads; 2],
     /// Strip forces of each wing, root to tip.
     pub strips: [Vec<StripForce>; 2],
@@ -149,7 +149,6 @@ impl Stage {
         Stage {
             u_ref: m.aero.u_ref.unwrap_or(0.0),
             travelled: 0.0,
-            cycle_travelled: 0.0,
             cycle_start: None,
             loads: [WingLoads::default(); 2],
             strips: [
@@ -164,25 +163,25 @@ impl Stage {
         m.wing.cbar * self.u_ref / m.aero.nu
     }
 
-    /// Advances the running U_ref by a step in which theta_A changed by `dtheta`, ending at
-    /// `t`; `cycle_end` says a stroke cycle closed (an upper turning point of theta_A).
-    pub fn track(&mut self, m: &Model, t: f64, dtheta: f64, cycle_end: bool) {
+    /// A step in which theta_A changed by `dtheta`, ending at `t`: the distance travelled at
+    /// R2 and, until a whole stroke cycle has been seen, U_ref as the mean speed since release.
+    pub fn travel(&mut self, m: &Model, t: f64, dtheta: f64) {
+        self.travelled += m.wing.r2 * dtheta.abs();
+        if m.aero.u_ref.is_none() && (self.cycle_start.is_none() || self.u_ref == 0.0) {
+            self.u_ref = self.travelled / t;
+        }
+    }
+
+    /// A stroke cycle closed at `t` (a maximum of theta_A), when `travelled` was `at`: U_ref
+    /// is the mean speed at R2 over the cycle that ended there.
+    pub fn cycle_closed(&mut self, m: &Model, t: f64, at: f64) {
         if m.aero.u_ref.is_some() {
             return;
         }
-        let ds = m.wing.r2 * dtheta.abs();
-        self.travelled += ds;
-        self.cycle_travelled += ds;
-        if cycle_end {
-            if let Some(t0) = self.cycle_start {
-                self.u_ref = self.cycle_travelled / (t - t0);
-            }
-            self.cycle_start = Some(t);
-            self.cycle_travelled = 0.0;
-        } else if self.cycle_start.is_none() || self.u_ref == 0.0 {
-            // Until a whole cycle has been seen: the mean speed since release.
-            self.u_ref = self.travelled / t;
+        if let Some((t0, s0)) = self.cycle_start {
+            self.u_ref = (at - s0) / (t - t0);
         }
+        self.cycle_start = Some((t, at));
     }
 
     /// Computes the air's forces on both wings and adds them to the wing bodies.

@@ -56,15 +56,83 @@ pub struct Metrics {
     pub real_time_factor: f64,
 }
 
-/// Whether the middle of three successive values is a turning point: `Some(true)` for a
-/// maximum, `Some(false)` for a minimum.
-pub fn turning_point(before: f64, at: f64, after: f64) -> Option<bool> {
-    if at >= before && at > after {
-        Some(true)
-    } else if at <= before && at < after {
-        Some(false)
-    } else {
-        None
+/// How far theta_A must come back from an extreme for it to count as a stroke's turning
+/// point, rad: the velocity-level closures leave a step-to-step jitter in theta_A that, with
+/// no such band, reads as a reversal mid-stroke and, through U_ref, changes the air's forces.
+pub const TURNING_BAND: f64 = 2.0 * std::f64::consts::PI / 180.0;
+
+/// A turning point of a stroke angle: when, the angle, a maximum or a minimum, and a running
+/// quantity's value there (the distance travelled, for U_ref).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Turning {
+    pub t: f64,
+    pub theta: f64,
+    pub is_max: bool,
+    pub at: f64,
+}
+
+/// Finds the turning points of a stroke angle fed sample by sample, with a hysteresis of
+/// `band`: an extreme is confirmed once the angle has come back from it by `band`, and is
+/// reported then, with its own time and value. The starting value is not a turning point.
+#[derive(Debug, Clone)]
+pub struct TurningPoints {
+    band: f64,
+    start: f64,
+    /// The extreme being followed (a maximum when `is_max`), once the angle has moved.
+    candidate: Option<Turning>,
+}
+
+impl TurningPoints {
+    pub fn new(band: f64, start: f64) -> Self {
+        TurningPoints {
+            band,
+            start,
+            candidate: None,
+        }
+    }
+
+    pub fn update(&mut self, t: f64, theta: f64, at: f64) -> Option<Turning> {
+        let here = |is_max| Turning {
+            t,
+            theta,
+            is_max,
+            at,
+        };
+        let Some(c) = &mut self.candidate else {
+            // The first move away from the start says which extreme comes first.
+            if theta != self.start {
+                self.candidate = Some(here(theta > self.start));
+            }
+            return None;
+        };
+        let further = if c.is_max {
+            theta > c.theta
+        } else {
+            theta < c.theta
+        };
+        if further {
+            *c = here(c.is_max);
+            return None;
+        }
+        if (theta - c.theta).abs() < self.band {
+            return None;
+        }
+        let found = *c;
+        *c = here(!found.is_max);
+        Some(found)
+    }
+
+    /// The turning points of a whole sampled signal.
+    pub fn of(t: &[f64], y: &[f64], band: f64) -> Vec<Turning> {
+        let Some(&start) = y.first() else {
+            return Vec::new();
+        };
+        let mut tp = TurningPoints::new(band, start);
+        t.iter()
+            .zip(y)
+            .skip(1)
+            .filter_map(|(t, y)| tp.update(*t, *y, 0.0))
+            .collect()
     }
 }
 
@@ -221,8 +289,9 @@ mod tests {
             .iter()
             .map(|t| (std::f64::consts::TAU * 5.0 * t).sin())
             .collect();
-        let turning: Vec<(f64, f64, bool)> = (1..y.len() - 1)
-            .filter_map(|i| turning_point(y[i - 1], y[i], y[i + 1]).map(|m| (t[i], y[i], m)))
+        let turning: Vec<(f64, f64, bool)> = TurningPoints::of(&t, &y, TURNING_BAND)
+            .iter()
+            .map(|p| (p.t, p.theta, p.is_max))
             .collect();
         let (up, down, ds, us) = stroke_stats(&turning);
         assert!((up - 1.0).abs() < 1e-4 && (down + 1.0).abs() < 1e-4);
@@ -230,5 +299,32 @@ mod tests {
             (ds - 0.1).abs() < 1e-5 && (us - 0.1).abs() < 1e-5,
             "{ds} {us}"
         );
+    }
+
+    #[test]
+    fn a_wobble_inside_the_band_is_no_turning_point() {
+        // Down from the start, a 1-degree wobble on the way, a minimum, up to a maximum.
+        let deg = TURNING_BAND.to_degrees();
+        let y = [
+            50.0,
+            30.0,
+            10.0,
+            10.0 + 0.5 * deg,
+            -20.0,
+            -36.0,
+            -30.0,
+            0.0,
+            49.0,
+            40.0,
+        ]
+        .map(f64::to_radians);
+        let t: Vec<f64> = (0..y.len()).map(|i| i as f64).collect();
+        let found = TurningPoints::of(&t, &y, TURNING_BAND);
+        let want = [(5.0, -36.0, false), (8.0, 49.0, true)];
+        assert_eq!(found.len(), want.len(), "{found:?}");
+        for (f, (t, theta, is_max)) in found.iter().zip(want) {
+            assert_eq!((f.t, f.is_max), (t, is_max));
+            assert!((f.theta - f64::to_radians(theta)).abs() < 1e-12);
+        }
     }
 }

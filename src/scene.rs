@@ -745,7 +745,8 @@ fn name_ok(name: &str) -> bool {
 /// | `wing.dihedral_deg` | [-45, 45] | |
 /// | `crank.start_deg` | [-360, 360] | one turn either way |
 /// | `sim.dt_s` | [1e-7, 1e-3] s | |
-/// | `sim.substeps`, `sim.pgs_iterations` | 1 to 64 | |
+/// | `sim.substeps` | 1 to 64 | |
+/// | `sim.pgs_iterations` | 1 to 256 | |
 /// | `sim.max_crank_step_deg` | (0, 10] | larger steps skip the dead-centre passages |
 /// | `sim.max_loop_drift_mm` | (0, 10] mm | |
 /// | `sim.duration_s` | one step to [`MAX_DURATION_S`] | |
@@ -902,8 +903,8 @@ fn validate(s: &LoadedScene) -> Result<(), SceneError> {
     if sc.sim.substeps == 0 || sc.sim.substeps > 64 {
         return Err(s.error("sim.substeps", "must be 1 to 64"));
     }
-    if sc.sim.pgs_iterations == 0 || sc.sim.pgs_iterations > 64 {
-        return Err(s.error("sim.pgs_iterations", "must be 1 to 64"));
+    if sc.sim.pgs_iterations == 0 || sc.sim.pgs_iterations > 256 {
+        return Err(s.error("sim.pgs_iterations", "must be 1 to 256"));
     }
     if sc.sim.duration_s < dt {
         return Err(s.error_among(&["sim.duration_s", "sim.dt_s"], "shorter than one step"));

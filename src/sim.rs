@@ -30,8 +30,8 @@ pub struct Simulation<'m> {
     band_torque: f64,
     pub aero: aero::Stage,
     theta_a: [f64; 2],
-    /// Mean theta_A at the last two steps, to find its turning points at full step resolution.
-    stroke_history: [(f64, f64); 2],
+    /// The turning points of the mean theta_A, found at full step resolution.
+    turning: metrics::TurningPoints,
     /// Turning points of the mean theta_A: (t, theta_A, is_maximum).
     pub extrema: Vec<(f64, f64, bool)>,
     /// In free flight: the floor, and why the flight ended once it has.
@@ -69,7 +69,7 @@ impl<'m> Simulation<'m> {
             band_torque: 0.0,
             aero: aero::Stage::new(model),
             theta_a: [0.0; 2],
-            stroke_history: [(0.0, 0.0); 2],
+            turning: metrics::TurningPoints::new(metrics::TURNING_BAND, 0.0),
             extrema: Vec::new(),
             ground: free.then(|| flight::Ground::new(model)),
             end: None,
@@ -77,12 +77,13 @@ impl<'m> Simulation<'m> {
         };
         let s = sim.sample();
         sim.theta_a = s.theta_a;
-        sim.stroke_history = [(0.0, s.mean_theta_a()); 2];
+        sim.turning = metrics::TurningPoints::new(metrics::TURNING_BAND, s.mean_theta_a());
         sim.watch = Watch::new(model, sim.energy().iter().sum());
         Ok(sim)
     }
 
-    /// Advances one step of `model.sim.dt`.
+    /// Advances one step: `model.sim.dt`, shorter while the crank whips through a dead centre
+    /// and to end on `model.sim.duration`.
     pub fn step(&mut self) -> Result<(), SimError> {
         let m = self.model;
         let w = &mut self.world;
@@ -90,15 +91,13 @@ impl<'m> Simulation<'m> {
             w.physics.bodies[*h].reset_forces(false);
             w.physics.bodies[*h].reset_torques(false);
         }
-        // Band: the torque for the turns left, less its viscous loss, on the crank and back on
-        // the tail hook.
+        // Band: the torque for the turns left, on the crank and back on the tail hook. Its
+        // viscous loss is the crank joint's damping (World::build), which rapier makes implicit.
         let turns_left = band::turns_left(&m.band, self.crank_turned);
         self.band_torque = band::torque(&m.band, turns_left);
+        let crank_rate = w.crank_rate();
         let axis = *w.physics.bodies[w.fuselage].rotation() * Vector::X;
-        let crank_rate =
-            (w.physics.bodies[w.crank].angvel() - w.physics.bodies[w.fuselage].angvel()).dot(axis);
-        let loss_torque = -m.band.damping * crank_rate;
-        let tau = axis * (self.band_torque + loss_torque);
+        let tau = axis * self.band_torque;
         w.physics.bodies[w.crank].add_torque(tau, true);
         w.physics.bodies[w.fuselage].add_torque(-tau, true);
         // Aerodynamics; the wrench it put on each wing, for its work over the step.
@@ -112,8 +111,15 @@ impl<'m> Simulation<'m> {
             h.apply_explicit(&mut w.physics.bodies);
         }
         // Rapier, with the step shortened while the crank whips through a dead centre.
-        let dt =
-            (m.sim.max_crank_step / crank_rate.abs().max(1e-12)).clamp(m.sim.dt * 1e-3, m.sim.dt);
+        // The last step ends the run on time, taking in a sliver shorter than the shortest step.
+        let shortest = m.sim.dt * 1e-3;
+        let dt = (m.sim.max_crank_step / crank_rate.abs().max(1e-12)).clamp(shortest, m.sim.dt);
+        let remaining = m.sim.duration - self.t;
+        let dt = if remaining - dt < shortest {
+            remaining.max(shortest)
+        } else {
+            dt
+        };
         w.physics.integration_parameters.dt = dt;
         w.physics.step();
         self.t += dt;
@@ -129,7 +135,8 @@ impl<'m> Simulation<'m> {
         self.crank_wrapped = wrapped;
         self.crank_turned += dphi;
         self.band_work += self.band_torque * dphi;
-        self.loss_work += loss_torque * dphi;
+        // The implicit loss torque is -c times the crank's rate at the end of the step.
+        self.loss_work -= m.band.damping * w.crank_rate() * dphi;
         for (side, (f, tau, v0, w0)) in w.sides.iter().zip(before) {
             // The wrench is constant over the step: its work uses the mean velocity.
             let rb = &w.physics.bodies[side.wing];
@@ -140,19 +147,16 @@ impl<'m> Simulation<'m> {
             self.theta_a[i] = w.hinge_deflection("A", side.wing_base);
         }
         // The strokes' turning points are sharp where the crank whips through a dead centre,
-        // so they are found here, at every step, rather than in the decimated samples.
-        let now = (self.t, 0.5 * (self.theta_a[0] + self.theta_a[1]));
-        let [(_, a0), (t1, a1)] = self.stroke_history;
-        // The history starts as two copies of the release angle: no turning point there.
-        let turning = (self.steps > 1)
-            .then(|| metrics::turning_point(a0, a1, now.1))
-            .flatten();
-        if let Some(is_max) = turning {
-            self.extrema.push((t1, a1, is_max));
+        // so they are found here, at every step, rather than in the decimated samples; a
+        // cycle closes at each maximum, which sets U_ref.
+        let mean = 0.5 * (self.theta_a[0] + self.theta_a[1]);
+        self.aero.travel(m, self.t, mean - mean_before);
+        if let Some(p) = self.turning.update(self.t, mean, self.aero.travelled) {
+            self.extrema.push((p.t, p.theta, p.is_max));
+            if p.is_max {
+                self.aero.cycle_closed(m, p.t, p.at);
+            }
         }
-        self.stroke_history = [(t1, a1), now];
-        self.aero
-            .track(m, self.t, now.1 - mean_before, turning == Some(true));
         self.watch()?;
         if let Some(ground) = &self.ground {
             let com = probe::centre_of_mass(&self.world);
@@ -290,11 +294,11 @@ impl<'m> Simulation<'m> {
         })
     }
 
-    /// Energy growing without a source: the mechanical energy (kinetic + gravitational +
-    /// spring, as the probes count it) may not exceed the energy at the start plus the band's
-    /// work plus the air's and the band loss's work (`aero_work`, `loss_work`: negative while
-    /// they dissipate) by more than [`ENERGY_REL_TOL`] of the energy
-    /// turned over plus [`ENERGY_ABS_TOL`].
+    /// Energy made or lost by the solver: the mechanical energy (kinetic + gravitational +
+    /// spring, as the probes count it) may not differ from the energy at the start plus the
+    /// band's work plus the air's and the band loss's work (`aero_work`, `loss_work`: negative
+    /// while they dissipate) by more than [`ENERGY_REL_TOL`] of the energy turned over plus
+    /// [`ENERGY_ABS_TOL`], either way.
     fn watch_energy(&self) -> Result<(), SimError> {
         let world = &self.world;
         let bodies = world.bodies();
@@ -305,6 +309,19 @@ impl<'m> Simulation<'m> {
         let turned_over =
             e0.abs() + self.band_work.abs() + self.aero_work.abs() + self.loss_work.abs();
         let tolerance = ENERGY_REL_TOL * turned_over + ENERGY_ABS_TOL;
+        if budget - energy > tolerance {
+            return Err(SimError::Diverged {
+                t: self.t,
+                what: format!(
+                    "mechanical energy fell without a sink: {energy:.6} J (kinetic {kinetic:.6}, gravity {gravity:.6}, spring {spring:.6}) is below the start's {e0:.6} J plus the band's work {:.6} J, the air's {:.6} J and the band loss's {:.6} J by {:.6} J (tolerance {tolerance:.6} J)",
+                    self.band_work,
+                    self.aero_work,
+                    self.loss_work,
+                    budget - energy,
+                ),
+                hint: "the solver is destroying energy: its velocity-level loop closures lose it where a step is too coarse for the motion (a dead centre passed too fast, a hinge too stiff for the step); lower sim.dt_s or sim.max_crank_step_deg, raise sim.pgs_iterations, or lower the stiffness".into(),
+            });
+        }
         if energy - budget <= tolerance {
             return Ok(());
         }
@@ -423,8 +440,8 @@ const WATCH_EVERY: usize = 16;
 const ANGLE_SLACK: f64 = 10.0 * std::f64::consts::PI / 180.0;
 /// The same for the slider, as a fraction of its travel.
 const SLIDER_SLACK: f64 = 0.2;
-/// Energy growth without a source tolerated, relative to the energy turned over (the
-/// default bench loses about 0.2 % of the band's work to the solver; it never gains).
+/// Energy gained without a source or lost without a sink tolerated, relative to the energy
+/// turned over (the default bench loses about 0.2 % of the band's work to the solver).
 const ENERGY_REL_TOL: f64 = 0.05;
 /// And absolute, for the first steps when little energy has been turned over.
 const ENERGY_ABS_TOL: f64 = 1e-4;
@@ -515,8 +532,7 @@ pub fn run_observed(
     let mut samples = Vec::with_capacity((end / every) as usize + 2);
     samples.push(sim.sample());
     let mut next = every;
-    // Stop within half the largest step of the end.
-    while sim.t < end - 0.5 * model.sim.dt && sim.end.is_none() {
+    while sim.t < end - 1e-3 * model.sim.dt && sim.end.is_none() {
         if let Err(e) = sim.step() {
             samples.push(sim.sample());
             probe::finish(model, &mut samples);

@@ -443,6 +443,14 @@ impl World {
         let abdomen = abdomen::build(model, &cfg, base, fuselage, slider, &mut b);
 
         let (bodies, hinges, closures, root_joint) = b.finish();
+        // The band's viscous loss acts on the crank's joint as its damping, which rapier
+        // integrates implicitly: at a dead centre only the crank, the band's share and the rod
+        // move (1.4e-8 kg m^2), against the loss a 64 us time constant, about one step; as an
+        // explicit torque it would need steps well below that.
+        let link = *physics.multibody_joints.rigid_body_link(crank)?;
+        let mb = physics.multibody_joints.get_multibody_mut(link.multibody)?;
+        let dof = mb.link(link.id)?.assembly_id();
+        mb.damping_mut()[dof] = model.band.damping;
         // Rapier folds the additional mass properties in at the first step; the probes and
         // the release need them from the start.
         for h in &bodies {
@@ -500,6 +508,13 @@ impl World {
     pub fn frame(&self) -> Pose {
         *self.physics.bodies[self.fuselage].position()
             * Pose::from_translation(-self.fuselage_centre)
+    }
+
+    /// The crank's rate about the fuselage's x axis relative to the fuselage, rad/s.
+    pub fn crank_rate(&self) -> f64 {
+        let b = &self.physics.bodies;
+        let axis = *b[self.fuselage].rotation() * Vector::X;
+        (b[self.crank].angvel() - b[self.fuselage].angvel()).dot(axis)
     }
 
     pub fn bodies(&self) -> &RigidBodySet {

@@ -1,5 +1,5 @@
-//! Halving the time step (the largest step and the crank's largest turn per step) moves the
-//! flap frequency by less than 0.5 % and the strokes by less than 0.3 deg.
+//! Halving the default time step (the largest step and the crank's largest turn per step)
+//! moves the flap frequency by less than 0.5 % and the strokes by less than 0.3 deg.
 
 mod common;
 
@@ -7,9 +7,12 @@ use common::{model, run};
 
 #[test]
 fn halving_the_step_changes_frequency_below_half_a_percent() {
+    let scene = "scenes/bench-undulating.toml";
+    let default = model(scene, &[]).sim;
+    let (dt, crank_deg) = (default.dt, default.max_crank_step.to_degrees());
     let metrics = |dt: f64, crank_deg: f64| {
         let m = model(
-            "scenes/bench-undulating.toml",
+            scene,
             &[
                 "sim.duration_s=1.0",
                 &format!("sim.dt_s={dt:e}"),
@@ -19,11 +22,11 @@ fn halving_the_step_changes_frequency_below_half_a_percent() {
         let r = run(&m);
         brb::metrics::bench(&m, &r, 0.5, 0.0)
     };
-    let coarse = metrics(1e-5, 0.2);
-    let fine = metrics(5e-6, 0.1);
+    let coarse = metrics(dt, crank_deg);
+    let fine = metrics(dt / 2.0, crank_deg / 2.0);
     let df = (coarse.flap_frequency_hz - fine.flap_frequency_hz) / fine.flap_frequency_hz;
     println!(
-        "f = {:.4} Hz (dt 1e-5) vs {:.4} Hz (dt 5e-6): {:+.3} %; strokes {:+.2}/{:+.2} vs {:+.2}/{:+.2} deg",
+        "f = {:.4} Hz (dt {dt:e} s, {crank_deg} deg) vs {:.4} Hz (halved): {:+.3} %; strokes {:+.2}/{:+.2} vs {:+.2}/{:+.2} deg",
         coarse.flap_frequency_hz,
         fine.flap_frequency_hz,
         100.0 * df,

@@ -82,9 +82,10 @@ fn names_one_of(stderr: &str, quantities: &[&str], hint: &str) {
     assert!(stderr.contains(hint), "no hint `{hint}`: {stderr}");
 }
 
-/// The example: a hinge stiffness of 1e3 N m/rad (1e6 mN m/rad). The integrator
-/// creates energy in the first steps; the energy watch catches it within microseconds and
-/// names the part that holds it.
+/// The example: a hinge stiffness of 1e3 N m/rad (1e6 mN m/rad). The hinges' rest
+/// is the flat thorax, so released at the top dead centre they hold about 1.1 kJ, which snaps
+/// the linkage within a millisecond: faster than the step can follow. The energy watch
+/// catches the energy the solver then makes or loses, and says which.
 #[test]
 fn a_stiff_thorax_is_stopped_by_the_energy_watch() {
     let d = diverge("stiff", &["thorax.k_mnm_per_rad=1e6"]);
@@ -92,10 +93,16 @@ fn a_stiff_thorax_is_stopped_by_the_energy_watch() {
     assert!(t > 0.0 && t < 1e-3, "caught at t = {t} s: {}", d.stderr);
     names_one_of(
         &d.stderr,
-        &["mechanical energy grew without a source"],
-        "time step",
+        &[
+            "mechanical energy grew without a source",
+            "mechanical energy fell without a sink",
+            "drifted",
+        ],
+        "sim.dt_s",
     );
-    assert!(d.stderr.contains("most of it is the"), "{}", d.stderr);
+    if d.stderr.contains("grew without a source") {
+        assert!(d.stderr.contains("most of it is the"), "{}", d.stderr);
+    }
     assert!(d.partial_rows >= 2, "{} rows", d.partial_rows);
 }
 

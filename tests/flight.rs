@@ -39,31 +39,46 @@ fn mass_and_centre_of_mass_match_the_paper() {
 }
 
 /// With gravity and the air off, only internal forces act (band, springs, joints): the
-/// centre of mass keeps its release velocity, to 5 mm/s over 0.2 s (rapier's loop closures
-/// do not conserve momentum exactly through the crank's dead centres: measured 2.1 mm/s).
+/// centre of mass keeps its release velocity. rapier's multibody conserves momentum only to
+/// first order in its step (the dead-centre passages dominate): measured over 0.2 s, 21 mm/s
+/// at the default step (5e-5 s, one substep), 2.0 mm/s at 1e-5 s with 4 substeps of 4.
 #[test]
 fn free_body_conserves_momentum() {
-    let m = model(
-        FLIGHT,
-        &[
+    let change = |sets: &[&str]| {
+        let mut all = vec![
             "aero.model=none",
             "sim.gravity_m_s2=0",
             "sim.duration_s=0.2",
-        ],
+        ];
+        all.extend_from_slice(sets);
+        let r = run(&model(FLIGHT, &all));
+        let v0 = r.samples[0].com_vel;
+        let worst = r
+            .samples
+            .iter()
+            .map(|s| {
+                (0..3)
+                    .map(|i| (s.com_vel[i] - v0[i]).abs())
+                    .fold(0.0, f64::max)
+            })
+            .fold(0.0, f64::max);
+        println!("{sets:?}: release velocity {v0:?}, largest change {worst:.3e} m/s");
+        worst
+    };
+    let default = change(&[]);
+    let fine = change(&["sim.dt_s=1e-5", "sim.substeps=4", "sim.pgs_iterations=4"]);
+    assert!(
+        default < 0.03,
+        "momentum changed by {default} m/s at the default step"
     );
-    let r = run(&m);
-    let v0 = r.samples[0].com_vel;
-    let worst = r
-        .samples
-        .iter()
-        .map(|s| {
-            (0..3)
-                .map(|i| (s.com_vel[i] - v0[i]).abs())
-                .fold(0.0, f64::max)
-        })
-        .fold(0.0, f64::max);
-    println!("release velocity {v0:?}, largest change {worst:.3e} m/s");
-    assert!(worst < 0.005, "momentum changed by {worst} m/s");
+    assert!(
+        fine < 0.005,
+        "momentum changed by {fine} m/s at the fine step"
+    );
+    assert!(
+        fine < 0.5 * default,
+        "no convergence: {default} -> {fine} m/s"
+    );
 }
 
 /// Unwound band, rigid wings, no air: the robot falls at g from its release until the first
