@@ -1,12 +1,13 @@
-//! Free flight (flight-undulating), 0.2 s from release: a whole second takes tens of seconds a
-//! run, too long for criterion's ten samples on a shared machine, and the per-step cost does
-//! not change along a flight. Criterion's throughput line reads in steps per second:
-//! microseconds per step = 1e6 / that; the real-time factor = 0.2 s / the time per iteration.
+//! One simulated second of free flight (flight-undulating, from release), on one core: the
+//! run alone, and the run recorded to an `.rrd` file as `brb run` does by default.
+//! Criterion's throughput line reads in steps per second: microseconds per step = 1e6 / that;
+//! the real-time factor = 1 s / the time per iteration.
 
+use brb::recording::{self, Recording};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::path::Path;
 
-const FLIGHT_S: f64 = 0.2;
+const FLIGHT_S: f64 = 1.0;
 
 fn free_flight(c: &mut Criterion) {
     let loaded = brb::scene::load(
@@ -18,13 +19,28 @@ fn free_flight(c: &mut Criterion) {
     let run = brb::sim::run(&model).map_err(|(_, e)| e).unwrap();
     // A flight that ended early would be timed over fewer simulated seconds than it says.
     assert!(run.end.is_none(), "the flight ended early: {:?}", run.end);
+    let path = std::env::temp_dir().join(format!("brb-bench-flight-{}.rrd", std::process::id()));
     let mut g = c.benchmark_group("free_flight");
     g.sample_size(10);
     g.throughput(Throughput::Elements(run.steps as u64));
-    g.bench_function("flight_0.2s", |b| {
+    g.bench_function("flight_1s", |b| {
         b.iter(|| brb::sim::run(&model).map_err(|(_, e)| e).unwrap())
     });
+    g.bench_function("flight_1s_recorded", |b| {
+        b.iter(|| {
+            let opts = recording::Options {
+                file: Some(path.clone()),
+                ..Default::default()
+            };
+            let rec = Recording::create(&model.name, &[&model], &opts).unwrap();
+            let mut r = rec.recorder(0, &model).unwrap();
+            let run = recording::run(&model, &mut r).map_err(|(_, e)| e).unwrap();
+            r.finish(&run).unwrap();
+            rec.finish(None).unwrap();
+        })
+    });
     g.finish();
+    let _ = std::fs::remove_file(&path);
 }
 
 criterion_group!(benches, free_flight);

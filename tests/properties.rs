@@ -17,15 +17,16 @@
 //! |---|---|
 //! | `abdomen.config` | none, fixed, undulating |
 //! | `abdomen.d5_mm` | 40 to 160 mm |
-//! | `abdomen.m2_g` | 0.5 to 4 g, with m2 d5^2 at most 2e-5 kg m^2 (the prototype: 1.15e-5) |
+//! | `abdomen.m2_g` | 0.5 to 4 g (with `abdomen.d5_mm`: up to 1e-4 kg m^2 about the pivot; the prototype 1.15e-5, Table III 4.5e-5) |
 //! | `thorax.k_mnm_per_rad` | 0.5 to 5 mN m/rad |
 //! | `band.torque_curve` | linear, 0.5 to 2 times 0.03 N m at 80 turns |
 //! | `wing.feathering` | on, off |
-//! | `sim.dt_s` | 1e-5 to 5e-5 s (the crank's step limit keeps the dead centres resolved) |
+//! | `sim.dt_s` | 1e-5 to 5e-5 s, the default (the crank's step limit keeps the dead centres resolved) |
 //!
-//! Below 1e-5 s rapier's joint correction can create energy in light configurations (found
-//! here: no abdomen, rigid wings, K = 0.5 mN m/rad, half torque, dt 5e-6 s: the energy watch
-//! stops it at 0.9 ms), so the documented range starts at the default step.
+//! The solver is the robot file's (one substep of 64 PGS iterations). With 4 substeps of 4
+//! iterations, the default before, an abdomen above about 3e-5 kg m^2 about its pivot gained
+//! energy at the first dead centre and the range was capped at 2e-5; with 64 iterations Table
+//! III's 2 g at 150 mm and 4 g at 160 mm run.
 //!
 //! The cases are drawn from a fixed seed, so CI runs the same scenes every time;
 //! `BRB_PROPTEST_SEED=random` (or a number) draws others.
@@ -36,12 +37,6 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 const ROBOT: &str = include_str!("../scenes/brb.toml");
-
-/// Largest abdomen inertia about the pivot, m2 d5^2 (kg m^2), that the default solver
-/// (4 substeps of 4 PGS iterations) keeps stable: above about 3e-5 kg m^2 the loop closures
-/// gain energy at the first dead centre (Table III's 2 g at 150 mm, 4.5e-5, diverges at
-/// t = 0.3 ms; with `sim.pgs_iterations = 16` it runs).
-const ABDOMEN_INERTIA_MAX: f64 = 2e-5;
 
 fn seed() -> proptest::test_runner::RngSeed {
     use proptest::test_runner::RngSeed;
@@ -315,9 +310,7 @@ proptest! {
         config in prop::sample::select(vec!["none", "fixed", "undulating"]),
         feathering in any::<bool>(),
     ) {
-        // The abdomen's inertia about its pivot, m2 d5^2, at most ABDOMEN_INERTIA_MAX.
-        let m2_max = (ABDOMEN_INERTIA_MAX / (d5 * 1e-3).powi(2) * 1e3).min(4.0);
-        let m2 = 0.5 + m2_share * (m2_max - 0.5);
+        let m2 = 0.5 + m2_share * 3.5;
         let sets = vec![
             format!("abdomen.config={config}"),
             format!("abdomen.m2_g={m2:?}"),
