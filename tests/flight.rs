@@ -157,7 +157,7 @@ fn symmetric_robot_keeps_its_wings_mirrored() {
 
 /// ... and it should not yaw (the crank's angular momentum lies along x).
 #[test]
-#[ignore = "fails: 0.28 / 0.19 / 0.15 deg of yaw after 0.2 s at dt 5e-5 / 2.5e-5 / 1.25e-5 s, converging to about 0.13 deg: the crank turns about x, so its rod swings sideways and the robot is not mirror-symmetric (issue 4 note)"]
+#[ignore = "fails: 0.55 / 0.37 / 0.25 deg of yaw after 0.2 s at dt 5e-5 / 2.5e-5 / 1.25e-5 s with one substep of 64 (0.26 / 0.19 / 0.15 with 4 x 4), converging to about 0.1 deg: the crank turns about x, so its rod swings sideways and the robot is not mirror-symmetric (issue 4 note)"]
 fn symmetric_robot_does_not_yaw() {
     let r = still_air_release();
     let yaw = r

@@ -371,6 +371,8 @@ pub struct LeeCoefficients {
 impl LeeCoefficients {
     /// Below this Re the laws are clamped.
     pub const RE_MIN: f64 = 100.0;
+    // Lee et al.'s fitted 3.14 is their coefficient, not pi.
+    #[allow(clippy::approx_constant)]
     pub fn at(re: f64) -> LeeCoefficients {
         let re = if re < Self::RE_MIN { Self::RE_MIN } else { re };
         LeeCoefficients {
