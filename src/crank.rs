@@ -29,6 +29,13 @@ pub fn pin(c: &CrankModel, phi: f64) -> Vector {
     centre(c) + Vector::new(0.0, -c.l5 * phi.sin(), c.l5 * phi.cos())
 }
 
+/// The crank's moment of inertia about its axis at O: its arm (a plate from O to E) and the
+/// band's share, without the rod; at a dead centre it is most of what the band accelerates.
+pub fn axis_inertia(m: &Model) -> f64 {
+    let (c, t) = (&m.crank, m.thorax.plate_thickness);
+    c.crank_mass * ((t * t + c.l5 * c.l5) / 12.0 + 0.25 * c.l5 * c.l5) + c.band_inertia
+}
+
 /// Inserts crank and rod; returns their handles. The rod's far end D joins the slider
 /// (`thorax::build_slider`).
 pub fn build(

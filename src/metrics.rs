@@ -73,7 +73,8 @@ pub struct Turning {
 
 /// Finds the turning points of a stroke angle fed sample by sample, with a hysteresis of
 /// `band`: an extreme is confirmed once the angle has come back from it by `band`, and is
-/// reported then, with its own time and value. The starting value is not a turning point.
+/// reported then, with its own time and value. The starting value is not a turning point, nor
+/// is a wobble within the band about it: the first move beyond it sets the direction.
 #[derive(Debug, Clone)]
 pub struct TurningPoints {
     band: f64,
@@ -99,8 +100,8 @@ impl TurningPoints {
             at,
         };
         let Some(c) = &mut self.candidate else {
-            // The first move away from the start says which extreme comes first.
-            if theta != self.start {
+            // The first move away from the start by the band says which extreme comes first.
+            if (theta - self.start).abs() >= self.band {
                 self.candidate = Some(here(theta > self.start));
             }
             return None;

@@ -28,6 +28,8 @@ pub struct Simulation<'m> {
     loss_work: f64,
     aero_work: f64,
     band_torque: f64,
+    /// The crank's angular acceleration over the last step, rad/s^2, for the next step's size.
+    crank_acceleration: f64,
     pub aero: aero::Stage,
     theta_a: [f64; 2],
     /// The turning points of the mean theta_A, found at full step resolution.
@@ -67,6 +69,7 @@ impl<'m> Simulation<'m> {
             loss_work: 0.0,
             aero_work: 0.0,
             band_torque: 0.0,
+            crank_acceleration: 0.0,
             aero: aero::Stage::new(model),
             theta_a: [0.0; 2],
             turning: metrics::TurningPoints::new(metrics::TURNING_BAND, 0.0),
@@ -110,10 +113,24 @@ impl<'m> Simulation<'m> {
         for h in &w.hinges {
             h.apply_explicit(&mut w.physics.bodies);
         }
-        // Rapier, with the step shortened while the crank whips through a dead centre.
+        // Rapier, with the step shortened while the crank whips through a dead centre: at most
+        // `max_crank_step` of crank turn, predicted from its rate and its acceleration over
+        // the last step (at the first, the band's torque on the crank alone).
         // The last step ends the run on time, taking in a sliver shorter than the shortest step.
         let shortest = m.sim.dt * 1e-3;
-        let dt = (m.sim.max_crank_step / crank_rate.abs().max(1e-12)).clamp(shortest, m.sim.dt);
+        let acc = if self.steps == 0 {
+            self.band_torque / crate::crank::axis_inertia(m)
+        } else {
+            self.crank_acceleration
+        };
+        let (rate, acc, turn) = (crank_rate.abs(), acc.abs(), m.sim.max_crank_step);
+        // The root of rate dt + acc dt^2 / 2 = turn.
+        let dt = if acc > 1e-12 {
+            2.0 * turn / (rate + (rate * rate + 2.0 * acc * turn).sqrt())
+        } else {
+            turn / rate.max(1e-12)
+        };
+        let dt = dt.clamp(shortest, m.sim.dt);
         let remaining = m.sim.duration - self.t;
         let dt = if remaining - dt < shortest {
             remaining.max(shortest)
@@ -136,7 +153,9 @@ impl<'m> Simulation<'m> {
         self.crank_turned += dphi;
         self.band_work += self.band_torque * dphi;
         // The implicit loss torque is -c times the crank's rate at the end of the step.
-        self.loss_work -= m.band.damping * w.crank_rate() * dphi;
+        let rate_after = w.crank_rate();
+        self.loss_work -= m.band.damping * rate_after * dphi;
+        self.crank_acceleration = (rate_after - crank_rate) / dt;
         for (side, (f, tau, v0, w0)) in w.sides.iter().zip(before) {
             // The wrench is constant over the step: its work uses the mean velocity.
             let rb = &w.physics.bodies[side.wing];

@@ -40,8 +40,9 @@ fn mass_and_centre_of_mass_match_the_paper() {
 
 /// With gravity and the air off, only internal forces act (band, springs, joints): the
 /// centre of mass keeps its release velocity. rapier's multibody conserves momentum only to
-/// first order in its step (the dead-centre passages dominate): measured over 0.2 s, 21 mm/s
-/// at the default step (5e-5 s, one substep), 2.0 mm/s at 1e-5 s with 4 substeps of 4.
+/// first order in its step (the dead-centre passages dominate): measured over 0.2 s, 32 mm/s
+/// at the flight scenes' step (5e-4 s and 0.5 deg of crank, one substep), 2.0 mm/s at 1e-5 s
+/// and 0.2 deg with 4 substeps of 4.
 #[test]
 fn free_body_conserves_momentum() {
     let change = |sets: &[&str]| {
@@ -66,9 +67,14 @@ fn free_body_conserves_momentum() {
         worst
     };
     let default = change(&[]);
-    let fine = change(&["sim.dt_s=1e-5", "sim.substeps=4", "sim.pgs_iterations=4"]);
+    let fine = change(&[
+        "sim.dt_s=1e-5",
+        "sim.max_crank_step_deg=0.2",
+        "sim.substeps=4",
+        "sim.pgs_iterations=4",
+    ]);
     assert!(
-        default < 0.03,
+        default < 0.04,
         "momentum changed by {default} m/s at the default step"
     );
     assert!(
@@ -128,11 +134,7 @@ fn passive_robot_falls_at_g_until_it_touches_the_floor() {
 fn still_air_release() -> brb::sim::Run {
     let m = model(
         FLIGHT,
-        &[
-            "sim.duration_s=0.2",
-            "sim.dt_s=5e-5",
-            "flight.release_pitch_rate_deg_s=0",
-        ],
+        &["sim.duration_s=0.2", "flight.release_pitch_rate_deg_s=0"],
     );
     run(&m)
 }
@@ -157,7 +159,7 @@ fn symmetric_robot_keeps_its_wings_mirrored() {
 
 /// ... and it should not yaw (the crank's angular momentum lies along x).
 #[test]
-#[ignore = "fails: 0.55 / 0.37 / 0.25 deg of yaw after 0.2 s at dt 5e-5 / 2.5e-5 / 1.25e-5 s with one substep of 64 (0.26 / 0.19 / 0.15 with 4 x 4), converging to about 0.1 deg: the crank turns about x, so its rod swings sideways and the robot is not mirror-symmetric (issue 4 note)"]
+#[ignore = "fails: 1.01 / 0.81 / 0.58 / 0.34 deg of yaw after 0.2 s at dt 5e-4 / 2.5e-4 / 1.25e-4 / 5e-5 s (0.5 deg of crank per step, halved with dt), 0.15 deg with 4 x 4 at 1.25e-5 s, converging to about 0.1 deg: the crank turns about x, so its rod swings sideways and the robot is not mirror-symmetric (issue 4 note)"]
 fn symmetric_robot_does_not_yaw() {
     let r = still_air_release();
     let yaw = r
