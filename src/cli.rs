@@ -93,14 +93,29 @@ fn result_path(dir: &Path, name: &str, ext: &str, failed: bool) -> PathBuf {
 /// Runs a model, writes `DIR/NAME.csv` and `DIR/NAME.rrd` if `out` is given, and streams
 /// the recording as `view` says.
 pub fn run(model: &Model, out: Option<&Path>, view: &View) -> Result<RunOutput, CliError> {
-    let file = out.map(|dir| dir.join(format!("{}.rrd", model.name)));
-    let recording = open_recording(&model.name, &[model], file, view)?;
+    run_recorded(model, out, view, &model.name, |_, _| Ok(()))
+}
+
+/// [`run`] into the recording `DIR/NAME.rrd`, where `more` logs what else belongs with the run
+/// once it has run (`brb validate`: the trial).
+pub fn run_recorded(
+    model: &Model,
+    out: Option<&Path>,
+    view: &View,
+    name: &str,
+    more: impl FnOnce(&recording::Recording, &RunOutput) -> Result<(), recording::RecordError>,
+) -> Result<RunOutput, CliError> {
+    let file = out.map(|dir| dir.join(format!("{name}.rrd")));
+    let recording = open_recording(name, &[model], file, view)?;
     let recorder = recording
         .as_ref()
         .map(|r| r.recorder(0, model))
         .transpose()?;
     let (output, failure) = simulate(model, out, recorder)?;
-    let rrd = finish_recording(recording, out, &model.name, failure.is_some())?;
+    if let Some(r) = &recording {
+        more(r, &output)?;
+    }
+    let rrd = finish_recording(recording, out, name, failure.is_some())?;
     conclude(model, output, rrd, failure)
 }
 

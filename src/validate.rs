@@ -111,21 +111,18 @@ pub fn run(opts: &ValidateOptions) -> Result<Validation, CliError> {
     }
     let trial =
         Trial::read(&opts.mocap, opts.correction).map_err(|e| CliError::Usage(e.to_string()))?;
-    let name = format!("validate-{}", model.name);
-    let file = opts.out.join(format!("{name}.rrd"));
-    let recording = cli::open_recording(&name, &[&model], Some(file), &opts.view)?;
-    let recorder = recording
-        .as_ref()
-        .map(|r| r.recorder(0, &model))
-        .transpose()?;
-    let (output, failure) = cli::simulate(&model, Some(&opts.out), recorder)?;
-    let sim = Trajectory::of_samples(&output.run.samples);
     let measured = trial.trajectory();
-    if let (Some(r), Some(first)) = (&recording, output.run.samples.first()) {
-        r.log_trial(&measured, first.com, model.fuselage.rod_length)?;
-    }
-    let rrd = cli::finish_recording(recording, Some(&opts.out), &name, failure.is_some())?;
-    let result = cli::conclude(&model, output, rrd, failure)?;
+    let result = cli::run_recorded(
+        &model,
+        Some(&opts.out),
+        &opts.view,
+        &format!("validate-{}", model.name),
+        |rec, output| match output.run.samples.first() {
+            Some(first) => rec.log_trial(&measured, first.com, model.fuselage.rod_length),
+            None => Ok(()),
+        },
+    )?;
+    let sim = Trajectory::of_samples(&result.run.samples);
     let mut report = compare(
         &model.name,
         &sim,
