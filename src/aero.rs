@@ -195,14 +195,12 @@ impl Stage {
     }
 
     fn apply_quadratic(&mut self, m: &Model, world: &mut World) {
-        let bodies = &mut world.physics.bodies;
-        let fus_rot = *bodies[world.fuselage].rotation();
-        let fus_w = bodies[world.fuselage].angvel();
+        let fus_rot = *world.physics.bodies[world.fuselage].rotation();
         for (i, side) in world.sides.iter().enumerate() {
+            let rate = world.relative_rate(side.wing_base, side.sign * Vector::X);
             let axis = fus_rot * (side.sign * Vector::X);
-            let rate = (bodies[side.wing_base].angvel() - fus_w).dot(axis);
             let tau = -m.aero.quadratic_c * rate * rate.abs();
-            bodies[side.wing].add_torque(axis * tau, true);
+            world.physics.bodies[side.wing].add_torque(axis * tau, true);
             self.loads[i].moment_o = axis * tau;
             self.loads[i].flap_moment = tau;
         }

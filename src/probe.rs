@@ -149,8 +149,7 @@ pub fn read(m: &Model, world: &World, sample: &mut Sample) {
     };
     sample.theta_d_rate = match world.abdomen {
         Some(h) if m.abdomen.config == crate::scene::AbdomenConfig::Undulating => {
-            let axis = fus.rotation * Vector::Y;
-            (bodies[h].angvel() - bodies[world.fuselage].angvel()).dot(axis)
+            world.relative_rate(h, Vector::Y)
         }
         _ => 0.0,
     };

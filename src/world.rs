@@ -510,11 +510,16 @@ impl World {
             * Pose::from_translation(-self.fuselage_centre)
     }
 
+    /// The angular rate of `body` relative to the fuselage about `axis` (fuselage frame), rad/s.
+    pub fn relative_rate(&self, body: RigidBodyHandle, axis: Vector) -> f64 {
+        let b = &self.physics.bodies;
+        let axis = *b[self.fuselage].rotation() * axis;
+        (b[body].angvel() - b[self.fuselage].angvel()).dot(axis)
+    }
+
     /// The crank's rate about the fuselage's x axis relative to the fuselage, rad/s.
     pub fn crank_rate(&self) -> f64 {
-        let b = &self.physics.bodies;
-        let axis = *b[self.fuselage].rotation() * Vector::X;
-        (b[self.crank].angvel() - b[self.fuselage].angvel()).dot(axis)
+        self.relative_rate(self.crank, Vector::X)
     }
 
     pub fn bodies(&self) -> &RigidBodySet {
