@@ -581,14 +581,19 @@ fn apply_set(
         let here = parts[..=i].join(".");
         if i + 1 == parts.len() {
             if !cursor.contains_key(*part) {
-                let known: Vec<String> = cursor.keys().cloned().collect();
-                return Err(SceneError::Key {
-                    file: file.to_path_buf(),
-                    pos: None,
-                    key: here,
-                    reason: "no such key in the scene".into(),
-                    hint: did_you_mean(part, known.iter().map(String::as_str)),
-                });
+                // A key the files leave at its default is still a key of the scene: the
+                // scene's own fields (serde's list of them) decide.
+                let mut trial = cursor.clone();
+                trial.insert(part.to_string(), value.clone());
+                if let Some(known) = unknown_field(&parts[..i], trial, part) {
+                    return Err(SceneError::Key {
+                        file: file.to_path_buf(),
+                        pos: None,
+                        key: here,
+                        reason: "no such key in the scene".into(),
+                        hint: did_you_mean(part, known.iter().map(String::as_str)),
+                    });
+                }
             }
             cursor.insert(part.to_string(), value);
             origins.insert(
@@ -615,6 +620,29 @@ fn apply_set(
         }
     }
     Ok(())
+}
+
+/// Whether `field` is unknown in the table at `path` (holding `table`, the field inserted):
+/// the fields serde expects there, if it is. The table is read as its part of the scene.
+fn unknown_field(path: &[&str], table: Table, field: &str) -> Option<Vec<String>> {
+    let mut value = Value::Table(table);
+    for part in path.iter().rev() {
+        let mut t = Table::new();
+        t.insert(part.to_string(), value);
+        value = Value::Table(t);
+    }
+    let Err(e) = serde_path_to_error::deserialize::<_, Scene>(value) else {
+        return None;
+    };
+    let message = e.inner().message();
+    (between(message, "unknown field `", "`") == Some(field)).then(|| {
+        message
+            .split('`')
+            .skip(3)
+            .step_by(2)
+            .map(String::from)
+            .collect()
+    })
 }
 
 fn deserialize(

@@ -173,3 +173,21 @@ fn bad_input_exits_2_and_writes_nothing() {
         assert!(!out.exists(), "{args:?} wrote {}", out.display());
     }
 }
+
+/// A key the scene files leave at its default is still a key: `--set` reaches it, and a
+/// misspelt one beside it is still refused.
+#[test]
+fn a_key_left_at_its_default_can_be_set() {
+    let path = Path::new("scenes/bench-fixed.toml");
+    let plain = brb::scene::load(path, &[]).unwrap();
+    assert_eq!(plain.scene.aero.wind_m_s, [0.0; 3]);
+    let set = brb::scene::load(path, &["aero.wind_m_s=[-2.6, 0.0, 0.5]".to_string()]).unwrap();
+    assert_eq!(set.scene.aero.wind_m_s, [-2.6, 0.0, 0.5]);
+    let err = brb::scene::load(path, &["aero.wind_ms=[1.0, 0.0, 0.0]".to_string()])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("aero.wind_ms") && err.contains("no such key") && err.contains("wind_m_s"),
+        "{err}"
+    );
+}
