@@ -97,12 +97,14 @@ fn static_deflection_is_torque_over_k() {
 
 /// The band's work goes into kinetic, gravitational and spring energy, the air and the
 /// band's own loss: the balance closes within 1 % of the band's work over 1 s, with the lumped
-/// drag on a rigid wing and with the blade elements on the feathering wing.
+/// drag on a rigid wing, with the blade elements on the feathering wing, and with no air at all
+/// (the band's loss the only sink; without it too the mechanism runs away, README "Energy").
 #[test]
 fn band_work_balances_energy_and_dissipation() {
     for sets in [
         &["aero.model=quadratic", "wing.feathering=false"][..],
         &["aero.model=blade"][..],
+        &["aero.model=none", "wing.feathering=false"][..],
     ] {
         let mut sets = sets.to_vec();
         sets.push("sim.duration_s=1.0");
@@ -120,7 +122,12 @@ fn band_work_balances_energy_and_dissipation() {
             100.0 * error / b.band_work
         );
         assert!(b.band_work > 0.1, "band work {}", b.band_work);
-        assert!(b.aero_work < 0.0 && b.loss_work < 0.0);
+        assert!(b.loss_work < 0.0);
+        if sets.contains(&"aero.model=none") {
+            assert_eq!(b.aero_work, 0.0);
+        } else {
+            assert!(b.aero_work < 0.0);
+        }
         assert!(
             error.abs() < 0.01 * b.band_work,
             "{sets:?}: imbalance {:.3} %",
