@@ -634,15 +634,14 @@ fn unknown_field(path: &[&str], table: Table, field: &str) -> Option<Vec<String>
     let Err(e) = serde_path_to_error::deserialize::<_, Scene>(value) else {
         return None;
     };
-    let message = e.inner().message();
-    (between(message, "unknown field `", "`") == Some(field)).then(|| {
-        message
-            .split('`')
-            .skip(3)
-            .step_by(2)
-            .map(String::from)
-            .collect()
-    })
+    let (unknown, expected) = unknown_field_in(e.inner().message())?;
+    (unknown == field).then(|| expected.into_iter().map(String::from).collect())
+}
+
+/// serde's "unknown field `x`, expected one of `a`, `b`": the field, and the ones expected.
+fn unknown_field_in(message: &str) -> Option<(&str, Vec<&str>)> {
+    let field = between(message, "unknown field `", "`")?;
+    Some((field, message.split('`').skip(3).step_by(2).collect()))
 }
 
 fn deserialize(
@@ -654,7 +653,7 @@ fn deserialize(
         let mut path = e.path().to_string();
         let message = e.inner().message().trim().to_string();
         let mut hint = None;
-        if let Some(field) = between(&message, "unknown field `", "`") {
+        if let Some((field, expected)) = unknown_field_in(&message) {
             if !path.ends_with(field) {
                 path = if path == "." || path.is_empty() {
                     field.to_string()
@@ -662,7 +661,6 @@ fn deserialize(
                     format!("{path}.{field}")
                 };
             }
-            let expected: Vec<&str> = message.split('`').skip(3).step_by(2).collect::<Vec<_>>();
             hint = did_you_mean(field, expected.into_iter());
         }
         if let Some(field) = between(&message, "missing field `", "`") {
