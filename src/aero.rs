@@ -141,7 +141,13 @@ pub struct Stage {
     pub loads: [WingLoads; 2],
     /// Strip forces of each wing, root to tip.
     pub strips: [Vec<StripForce>; 2],
+    /// The wrench the last `apply` put on each body it loaded, for the air's work.
+    pub wrenches: Wrenches,
 }
+
+/// Force and torque about the centre of mass that the air put on the left wing, the right
+/// wing and the fuselage (through the hindwing's tie), in that order.
+pub type Wrenches = [(Vector, Vector); 3];
 
 impl Stage {
     pub fn new(m: &Model) -> Self {
@@ -155,6 +161,7 @@ impl Stage {
                 vec![StripForce::default(); n],
                 vec![StripForce::default(); n],
             ],
+            wrenches: Wrenches::default(),
         }
     }
 
@@ -187,6 +194,7 @@ impl Stage {
     /// Computes the air's forces on both wings and adds them to the wing bodies.
     pub fn apply(&mut self, m: &Model, world: &mut World) {
         self.loads = [WingLoads::default(); 2];
+        self.wrenches = Wrenches::default();
         match m.aero.model {
             AeroModel::None => {}
             AeroModel::Quadratic => self.apply_quadratic(m, world),
@@ -201,6 +209,7 @@ impl Stage {
             let axis = fus_rot * (side.sign * Vector::X);
             let tau = -m.aero.quadratic_c * rate * rate.abs();
             world.physics.bodies[side.wing].add_torque(axis * tau, true);
+            self.wrenches[i].1 = axis * tau;
             self.loads[i].moment_o = axis * tau;
             self.loads[i].flap_moment = tau;
         }
@@ -210,19 +219,30 @@ impl Stage {
         let a = &m.aero;
         let coeffs = Coefficients::at(self.reynolds(m));
         let fixed_alpha = (a.aoa == AoaMode::Paper).then_some(a.paper_aoa);
+        let frame = world.frame();
         let bodies = &mut world.physics.bodies;
-        let fus = *bodies[world.fuselage].position();
+        let fus = &bodies[world.fuselage];
         for (i, side) in world.sides.iter().enumerate() {
             let rb = &bodies[side.wing];
-            let frame = wing_frame(&m.wing, side.sign, rb.rotation());
+            let wing = wing_frame(&m.wing, side.sign, rb.rotation());
             let origin = rb.translation();
+            // The tied root keeps the wing's rest pose on the frame (flapped and feathered by
+            // nothing), so it sees the air as the fuselage moves through it.
+            let tie = wing_frame(&m.wing, side.sign, fus.rotation());
+            let tie_origin = frame.transform_point(wing::spar_root(m, side.sign));
             let mut loads = WingLoads::default();
+            let mut on_wing = (Vector::ZERO, Vector::ZERO);
             for (strip, out) in a.strips.iter().zip(self.strips[i].iter_mut()) {
-                let p = quarter_chord(origin, &frame, strip);
-                let air = a.wind - rb.velocity_at_point(p);
+                let (body, f_frame, o) = if strip.tied {
+                    (fus, &tie, tie_origin)
+                } else {
+                    (rb, &wing, origin)
+                };
+                let p = quarter_chord(o, f_frame, strip);
+                let air = a.wind - body.velocity_at_point(p);
                 let mut f = strip_force(
                     air,
-                    &frame,
+                    f_frame,
                     strip.chord * strip.dr,
                     a.rho,
                     &coeffs,
@@ -231,12 +251,17 @@ impl Stage {
                 // The centre of pressure follows the angle the coefficients were taken at.
                 let alpha = fixed_alpha.unwrap_or(f.alpha);
                 let aft = centre_of_pressure_aft_of_quarter_chord(a.centre_of_pressure, alpha);
-                f.point = p + frame.chord * (aft * strip.chord);
+                f.point = p + f_frame.chord * (aft * strip.chord);
+                let force = f.drag + f.lift;
                 loads.drag += f.drag;
                 loads.lift += f.lift;
                 loads.drag_n += f.drag.length();
                 loads.lift_n += f.lift.length();
-                loads.moment_o += p.cross(f.drag + f.lift);
+                loads.moment_o += f.point.cross(force);
+                if !strip.tied {
+                    on_wing.0 += force;
+                    on_wing.1 += f.point.cross(force);
+                }
                 *out = f;
             }
             // The angle of attack at R2, for the probes (a strip of zero width there).
@@ -244,20 +269,31 @@ impl Stage {
                 r: m.wing.r2,
                 chord: m.wing.chord(m.wing.r2),
                 dr: 0.0,
+                tied: false,
             };
-            let p = quarter_chord(origin, &frame, &r2);
+            let p = quarter_chord(origin, &wing, &r2);
             let air = a.wind - rb.velocity_at_point(p);
-            loads.aoa_r2 = strip_force(air, &frame, 0.0, a.rho, &coeffs, None).alpha;
+            loads.aoa_r2 = strip_force(air, &wing, 0.0, a.rho, &coeffs, None).alpha;
             loads.force = loads.drag + loads.lift;
-            // The flapping hinge A lies on the body x axis through the spar root.
-            let axis = fus.rotation * (side.sign * Vector::X);
-            loads.flap_moment = axis.dot(loads.moment_o - origin.cross(loads.force));
+            // The flapping hinge A lies on the body x axis through the spar root; the tied
+            // strips' load does not reach it.
+            let axis = fus.rotation() * (side.sign * Vector::X);
+            loads.flap_moment = axis.dot(on_wing.1 - origin.cross(on_wing.0));
             self.loads[i] = loads;
         }
         for (i, side) in world.sides.iter().enumerate() {
-            let rb = &mut bodies[side.wing];
-            for f in &self.strips[i] {
-                rb.add_force_at_point(f.drag + f.lift, f.point, true);
+            for (strip, f) in a.strips.iter().zip(&self.strips[i]) {
+                let (handle, k) = if strip.tied {
+                    (world.fuselage, 2)
+                } else {
+                    (side.wing, i)
+                };
+                let rb = &mut bodies[handle];
+                let force = f.drag + f.lift;
+                rb.add_force_at_point(force, f.point, true);
+                let w = &mut self.wrenches[k];
+                w.0 += force;
+                w.1 += (f.point - rb.center_of_mass()).cross(force);
             }
         }
     }

@@ -78,6 +78,11 @@ pub struct WingModel {
     pub spar_x: f64,
     pub feathering: bool,
     pub feather_k: f64,
+    /// The hindwing's inner edge is tied to the frame: the root strips up to `tie_span`
+    /// move with the fuselage, not with the wing.
+    pub hindwing_tie: bool,
+    /// Span of the tied inner edge, l7 sin Phi.
+    pub tie_span: f64,
     /// Chordwise centre of mass behind the spar.
     pub com_chord: f64,
     /// Second moments in the wing's own (r spanwise, s chordwise) coordinates, kg m^2:
@@ -126,18 +131,28 @@ pub fn mass_properties(com: Vector, mass: f64, inertia: Matrix) -> MassPropertie
     mp
 }
 
-/// N equal strips over the span, each with the chord at its middle.
+/// N strips over the span, each with the chord at its middle: equal, or with the hindwing
+/// tie, a share of them (at least one each side) over the tied span and the rest outboard,
+/// so that a strip boundary falls on the planform's corner at r = l7 sin Phi.
 fn strips(w: &WingModel, n: usize) -> Vec<Strip> {
-    let dr = w.l6 / n as f64;
-    (0..n)
-        .map(|i| {
-            let r = (i as f64 + 0.5) * dr;
+    let even = |from: f64, to: f64, k: usize, tied: bool| {
+        let dr = (to - from) / k as f64;
+        (0..k).map(move |i| {
+            let r = from + (i as f64 + 0.5) * dr;
             Strip {
                 r,
                 chord: w.chord(r),
                 dr,
+                tied,
             }
         })
+    };
+    if !w.hindwing_tie || n < 2 {
+        return even(0.0, w.l6, n, false).collect();
+    }
+    let k = ((n as f64 * w.tie_span / w.l6).round() as usize).clamp(1, n - 1);
+    even(0.0, w.tie_span, k, true)
+        .chain(even(w.tie_span, w.l6, n - k, false))
         .collect()
 }
 
@@ -225,6 +240,8 @@ pub struct Strip {
     pub r: f64,
     pub chord: f64,
     pub dr: f64,
+    /// Inside the hindwing's tie: the strip moves with the frame (the wing at rest).
+    pub tied: bool,
 }
 
 #[derive(Debug, Clone)]
@@ -464,6 +481,8 @@ fn compile_wing(loaded: &LoadedScene) -> Result<WingModel, SceneError> {
         spar_x: w.spar_x_mm * MM,
         feathering: w.feathering,
         feather_k: w.feather_k_mnm_per_rad * MNM,
+        hindwing_tie: w.hindwing_tie,
+        tie_span: l7 * phi.sin(),
         com_chord: m_mem * s_mem / m1,
         i_ss: m_mem * ss_mem,
         i_rs: m_mem * rs_mem,

@@ -103,11 +103,12 @@ impl<'m> Simulation<'m> {
         let tau = axis * self.band_torque;
         w.physics.bodies[w.crank].add_torque(tau, true);
         w.physics.bodies[w.fuselage].add_torque(-tau, true);
-        // Aerodynamics; the wrench it put on each wing, for its work over the step.
+        // Aerodynamics; the velocities of the bodies it loaded, for its work over the step.
         self.aero.apply(m, w);
-        let before = w.sides.map(|s| {
-            let rb = &w.physics.bodies[s.wing];
-            (rb.user_force(), rb.user_torque(), rb.linvel(), rb.angvel())
+        let loaded = [w.sides[0].wing, w.sides[1].wing, w.fuselage];
+        let before = loaded.map(|h| {
+            let rb = &w.physics.bodies[h];
+            (rb.linvel(), rb.angvel())
         });
         // Loop-closing hinges: their springs as explicit torque pairs.
         for h in &w.hinges {
@@ -156,9 +157,9 @@ impl<'m> Simulation<'m> {
         let rate_after = w.crank_rate();
         self.loss_work -= m.band.damping * rate_after * dphi;
         self.crank_acceleration = (rate_after - crank_rate) / dt;
-        for (side, (f, tau, v0, w0)) in w.sides.iter().zip(before) {
+        for ((h, (f, tau)), (v0, w0)) in loaded.iter().zip(self.aero.wrenches).zip(before) {
             // The wrench is constant over the step: its work uses the mean velocity.
-            let rb = &w.physics.bodies[side.wing];
+            let rb = &w.physics.bodies[*h];
             self.aero_work += 0.5 * dt * (f.dot(v0 + rb.linvel()) + tau.dot(w0 + rb.angvel()));
         }
         let mean_before = 0.5 * (self.theta_a[0] + self.theta_a[1]);

@@ -19,6 +19,11 @@ pub fn normal_dir(w: &WingModel, sign: f64) -> Vector {
     Vector::new(0.0, -sign * w.dihedral.sin(), w.dihedral.cos())
 }
 
+/// The spar's root on the flapping axis, robot frame, wing at rest.
+pub fn spar_root(m: &Model, sign: f64) -> Vector {
+    Vector::new(m.wing.spar_x, sign * m.thorax.d1, m.thorax.h)
+}
+
 /// Mass properties in the wing's local frame (origin at the spar root on the flapping axis,
 /// axes of the body at the reference pose). Table II gives m1, R_C and I_wing; the
 /// chordwise moments come from the membrane's share of the mass over the planform.
@@ -51,8 +56,7 @@ pub fn build(
     b: &mut Builder,
 ) -> RigidBodyHandle {
     let w = &m.wing;
-    let t = &m.thorax;
-    let root = Vector::new(w.spar_x, sign * t.d1, t.h);
+    let root = spar_root(m, sign);
     let rot = Rotation::from_axis_angle(sign * Vector::X, cfg.theta_a);
     let wing = b.body(base * Pose::from_parts(root, rot), mass_properties(w, sign));
     if w.feathering {

@@ -208,3 +208,54 @@ fn twenty_strips_are_converged() {
     assert!(dl.abs() < 0.01);
     assert!(df.abs() < 0.005);
 }
+
+/// The wing loads the probes report are the forces the stage applied: each wing's moment is
+/// the sum of its strips' forces at their centres of pressure (aft of the quarter chord in
+/// the robot file), and the wrench kept for the air's work is that same load about the
+/// loaded body's centre of mass. Checked mid-stroke on the feathering wing with the tie on,
+/// in a head wind so that the tied strips on the clamped fuselage are loaded too.
+#[test]
+fn reported_wing_loads_are_the_applied_strip_forces() {
+    let m = model(BENCH, &["wing.hindwing_tie=true", "aero.wind_m_s=[-2.5, 0, 0.9]"]);
+    assert!(m.aero.strips.iter().any(|s| s.tied) && m.aero.strips.iter().any(|s| !s.tied));
+    let mut sim = brb::sim::Simulation::new(&m).unwrap();
+    while sim.t < 0.03 {
+        sim.step().unwrap();
+    }
+    // Once more on the state at hand, so that the bodies' centres of mass are the stage's.
+    sim.aero.apply(&m, &mut sim.world);
+    let bodies = sim.world.bodies();
+    let mut on_fuselage = (Vector::ZERO, Vector::ZERO);
+    let fus_com = bodies[sim.world.fuselage].center_of_mass();
+    for (i, side) in sim.world.sides.iter().enumerate() {
+        let loads = &sim.aero.loads[i];
+        let (mut force, mut moment) = (Vector::ZERO, Vector::ZERO);
+        let (mut wing_f, mut wing_tau) = (Vector::ZERO, Vector::ZERO);
+        let wing_com = bodies[side.wing].center_of_mass();
+        for (strip, f) in m.aero.strips.iter().zip(&sim.aero.strips[i]) {
+            let load = f.drag + f.lift;
+            force += load;
+            moment += f.point.cross(load);
+            if strip.tied {
+                on_fuselage.0 += load;
+                on_fuselage.1 += (f.point - fus_com).cross(load);
+            } else {
+                wing_f += load;
+                wing_tau += (f.point - wing_com).cross(load);
+            }
+        }
+        assert!(force.length() > 1e-3, "no load mid-stroke: {force:?}");
+        let close = close_enough;
+        assert!(close(loads.force, force), "{:?} vs {force:?}", loads.force);
+        assert!(close(loads.moment_o, moment), "{:?} vs {moment:?}", loads.moment_o);
+        let (f, tau) = sim.aero.wrenches[i];
+        assert!(close(f, wing_f) && close(tau, wing_tau), "wing wrench {i}");
+    }
+    let (f, tau) = sim.aero.wrenches[2];
+    assert!(on_fuselage.0.length() > 0.0);
+    assert!(close_enough(f, on_fuselage.0) && close_enough(tau, on_fuselage.1));
+}
+
+fn close_enough(a: Vector, b: Vector) -> bool {
+    (a - b).length() <= 1e-9 * (1.0 + b.length())
+}

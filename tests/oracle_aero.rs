@@ -18,10 +18,12 @@ use std::path::Path;
 use std::time::Instant;
 
 const SCENE: &str = "scenes/bench-undulating.toml";
-const SETS: [&str; 4] = [
+const SETS: [&str; 5] = [
     "aero.model=blade",
     "aero.aoa=paper",
     "wing.feathering=false",
+    // The oracle's wing carries all of its strips: no root tied to the frame.
+    "wing.hindwing_tie=false",
     "sim.duration_s=2.0",
 ];
 /// The oracle's step: converged (checked below against half of it).

@@ -307,10 +307,15 @@ fn default_robot_flaps() {
     );
 }
 
-/// The scene with blade elements, feathering locked and a fixed or running U_ref (the key is
-/// optional and absent from the scene files, so it is set on the loaded scene).
+/// The scene with blade elements, feathering locked, every strip on the wing (no tie) and a
+/// fixed or running U_ref (the key is optional and absent from the scene files, so it is set
+/// on the loaded scene).
 fn blade_scene(sets: &[&str], u_ref: Option<f64>) -> Scene {
-    let mut all = vec!["aero.model=blade", "wing.feathering=false"];
+    let mut all = vec![
+        "aero.model=blade",
+        "wing.feathering=false",
+        "wing.hindwing_tie=false",
+    ];
     all.extend_from_slice(sets);
     let mut s = scene(&all);
     s.aero.u_ref_m_s = u_ref;
