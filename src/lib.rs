@@ -30,6 +30,7 @@ pub mod sim;
 pub mod study;
 pub mod sweep;
 pub mod thorax;
+pub mod tunnel;
 pub mod validate;
 pub mod wing;
 pub mod world;

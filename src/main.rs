@@ -169,6 +169,33 @@ enum Command {
         #[command(flatten)]
         view: ViewArgs,
     },
+    /// The robot clamped in a steady wind at a range of angles of attack: cycle-mean lift,
+    /// thrust and pitching moment about the centre of mass, the trim angle and the static
+    /// margin. With --out, DIR/tunnel.{csv,json}.
+    Tunnel {
+        scene: PathBuf,
+        /// Air speed, m/s.
+        #[arg(long)]
+        speed: f64,
+        /// Angles of attack, deg: FIRST:LAST:N.
+        #[arg(long, default_value = "-10:40:6")]
+        aoa: String,
+        /// Averages start at the first stroke maximum after this share of the duration.
+        #[arg(long, default_value_t = 0.5)]
+        settle: f64,
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[arg(long)]
+        json: bool,
+        /// Runs in parallel (default: one per core).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Simulated time per angle, s (overrides sim.duration_s).
+        #[arg(long)]
+        duration: Option<f64>,
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
     /// Read motion-capture trials and print their flight metrics (no simulation).
     Mocap {
         #[arg(required = true)]
@@ -352,6 +379,37 @@ fn execute(command: Command) -> Result<(), CliError> {
             };
             let v = brb::validate::run(&opts)?;
             report(json, &v, &brb::validate::table(&v), &out, &v.files);
+            Ok(())
+        }
+        Command::Tunnel {
+            scene,
+            speed,
+            aoa,
+            settle,
+            out,
+            json,
+            jobs,
+            duration,
+            set,
+        } => {
+            let opts = brb::tunnel::TunnelOptions {
+                scene,
+                sets: set,
+                speed,
+                aoa_deg: brb::tunnel::parse_angles(&aoa)?,
+                duration,
+                settle,
+                jobs,
+                out: out.clone(),
+            };
+            let t = brb::tunnel::run(&opts)?;
+            let files: &[String] = if out.is_some() {
+                &["tunnel.csv".to_string(), "tunnel.json".to_string()]
+            } else {
+                &[]
+            };
+            let out = out.unwrap_or_default();
+            report(json, &t, &brb::tunnel::table(&t), &out, files);
             Ok(())
         }
         Command::Mocap {

@@ -216,7 +216,10 @@ fn twenty_strips_are_converged() {
 /// in a head wind so that the tied strips on the clamped fuselage are loaded too.
 #[test]
 fn reported_wing_loads_are_the_applied_strip_forces() {
-    let m = model(BENCH, &["wing.hindwing_tie=true", "aero.wind_m_s=[-2.5, 0, 0.9]"]);
+    let m = model(
+        BENCH,
+        &["wing.hindwing_tie=true", "aero.wind_m_s=[-2.5, 0, 0.9]"],
+    );
     assert!(m.aero.strips.iter().any(|s| s.tied) && m.aero.strips.iter().any(|s| !s.tied));
     let mut sim = brb::sim::Simulation::new(&m).unwrap();
     while sim.t < 0.03 {
@@ -247,7 +250,11 @@ fn reported_wing_loads_are_the_applied_strip_forces() {
         assert!(force.length() > 1e-3, "no load mid-stroke: {force:?}");
         let close = close_enough;
         assert!(close(loads.force, force), "{:?} vs {force:?}", loads.force);
-        assert!(close(loads.moment_o, moment), "{:?} vs {moment:?}", loads.moment_o);
+        assert!(
+            close(loads.moment_o, moment),
+            "{:?} vs {moment:?}",
+            loads.moment_o
+        );
         let (f, tau) = sim.aero.wrenches[i];
         assert!(close(f, wing_f) && close(tau, wing_tau), "wing wrench {i}");
     }

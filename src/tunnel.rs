@@ -1,0 +1,300 @@
+//! `brb tunnel`: the robot clamped in a steady wind, as in a wind tunnel, at a range of
+//! angles of attack. At each angle the air's force and its pitching moment about the robot's
+//! centre of mass are averaged over whole stroke cycles once the flapping has settled; from
+//! them come the trim angle (zero mean moment) and the static margin: how far behind the
+//! centre of mass the neutral point lies, the point about which the mean moment does not
+//! change with the angle of attack. A negative margin is a statically unstable robot: a
+//! nose-up disturbance raises the lift ahead of the centre of mass and pitches it further up.
+//!
+//! The wind stands for flight along the body's x axis at `speed`, on a path that descends at
+//! the angle of attack below it (the fuselage level): air velocity U (-cos a, 0, sin a).
+
+use crate::cli::{self, CliError};
+use crate::model::Model;
+use crate::output;
+use crate::sim::Run;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::path::PathBuf;
+
+#[derive(Debug, Clone, Default)]
+pub struct TunnelOptions {
+    pub scene: PathBuf,
+    pub sets: Vec<String>,
+    /// Air speed, m/s.
+    pub speed: f64,
+    /// Angles of attack, deg: first, last, how many.
+    pub aoa_deg: (f64, f64, usize),
+    /// Simulated time per angle, s (default: the scene's).
+    pub duration: Option<f64>,
+    /// Averages start at the first stroke maximum after this share of the duration.
+    pub settle: f64,
+    pub jobs: Option<usize>,
+    /// Writes `DIR/tunnel.csv` and `DIR/tunnel.json`.
+    pub out: Option<PathBuf>,
+}
+
+/// The cycle means at one angle of attack (world frame = body frame: the robot is clamped
+/// level).
+#[derive(Debug, Clone, Serialize)]
+pub struct Point {
+    pub aoa_deg: f64,
+    /// Normal to the path, up.
+    pub lift_n: f64,
+    /// Along the path, forward: the wings' thrust less their drag.
+    pub thrust_n: f64,
+    /// Along the body's z axis.
+    pub normal_force_n: f64,
+    /// About the robot's centre of mass, nose-up positive.
+    pub pitch_nm: f64,
+    pub flap_frequency_hz: f64,
+    pub cycles: usize,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Tunnel {
+    pub scene: String,
+    pub speed_m_s: f64,
+    /// The centre of mass behind the foremost point (d_c), mm.
+    pub dc_mm: f64,
+    pub weight_n: f64,
+    pub points: Vec<Point>,
+    /// Where the mean moment crosses zero, by linear interpolation; none if it does not in
+    /// the range.
+    pub trim_aoa_deg: Option<f64>,
+    /// d(pitch moment)/d(angle of attack) at the trim (or over the whole range without one),
+    /// N m/rad: negative is statically stable.
+    pub pitch_stiffness_nm_per_rad: f64,
+    /// The neutral point behind the centre of mass, mm (and in mean chords): positive is
+    /// statically stable.
+    pub static_margin_mm: f64,
+    pub static_margin_cbar: f64,
+    /// The neutral point behind the foremost point, mm.
+    pub neutral_point_mm: f64,
+}
+
+/// `FIRST:LAST:N` in degrees.
+pub fn parse_angles(spec: &str) -> Result<(f64, f64, usize), CliError> {
+    let bad = || CliError::Usage(format!("--aoa {spec}: expected FIRST:LAST:N in degrees"));
+    let parts: Vec<&str> = spec.split(':').map(str::trim).collect();
+    let [lo, hi, n] = parts[..] else {
+        return Err(bad());
+    };
+    let angle = |s: &str| {
+        s.parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(bad)
+    };
+    Ok((angle(lo)?, angle(hi)?, n.parse().map_err(|_| bad())?))
+}
+
+/// Runs the scene clamped at each angle of attack (in parallel) and reduces the runs.
+pub fn run(opts: &TunnelOptions) -> Result<Tunnel, CliError> {
+    let (lo, hi, n) = opts.aoa_deg;
+    if n < 2 || !(lo.is_finite() && hi.is_finite()) || hi <= lo {
+        return Err(CliError::Usage(format!(
+            "--aoa {lo}:{hi}:{n}: needs a first angle below the last and at least 2 points"
+        )));
+    }
+    if !(opts.speed.is_finite() && opts.speed >= 0.0) {
+        return Err(CliError::Usage(format!(
+            "--speed {}: must be a speed of 0 m/s or more",
+            opts.speed
+        )));
+    }
+    if !(0.0..1.0).contains(&opts.settle) {
+        return Err(CliError::Usage(format!(
+            "--settle {}: must be a share of the duration in [0, 1)",
+            opts.settle
+        )));
+    }
+    if opts.jobs == Some(0) {
+        return Err(CliError::Usage(
+            "--jobs 0: at least one run at a time".into(),
+        ));
+    }
+    let angles: Vec<f64> = (0..n)
+        .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+        .collect();
+    // Every model is compiled before any runs, so bad input writes nothing.
+    let models = angles
+        .iter()
+        .map(|a| {
+            let (s, c) = a.to_radians().sin_cos();
+            let mut sets = opts.sets.clone();
+            sets.push("fuselage.clamped=true".into());
+            sets.push(format!(
+                "aero.wind_m_s=[{:e}, 0.0, {:e}]",
+                -opts.speed * c,
+                opts.speed * s
+            ));
+            cli::load_model(&opts.scene, &sets, opts.duration)
+        })
+        .collect::<Result<Vec<Model>, _>>()?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.jobs.unwrap_or(0))
+        .build()
+        .map_err(|e| CliError::Run(e.to_string()))?;
+    let runs = pool.install(|| {
+        models
+            .par_iter()
+            .zip(&angles)
+            .map(|(m, a)| {
+                let run = crate::sim::run(m).map_err(|(_, e)| {
+                    CliError::Run(format!("{} at {a} deg angle of attack: {e}", m.name))
+                })?;
+                point(m, &run, *a, opts.settle)
+            })
+            .collect::<Result<Vec<_>, _>>()
+    })?;
+    let m = &models[0];
+    let first = crate::sim::Simulation::new(m).map_err(|e| CliError::Run(e.to_string()))?;
+    let com = crate::probe::centre_of_mass(&first.world);
+    let mass: f64 = first
+        .world
+        .bodies
+        .iter()
+        .map(|h| first.world.bodies()[*h].mass())
+        .sum();
+    let tunnel = reduce(m, opts.speed, com.x, mass, runs);
+    if let Some(dir) = &opts.out {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| CliError::Run(format!("{}: cannot create: {e}", dir.display())))?;
+        let json = serde_json::to_string_pretty(&tunnel).expect("tunnel serializes");
+        for (name, text) in [("tunnel.csv", csv(&tunnel)), ("tunnel.json", json)] {
+            let path = dir.join(name);
+            output::write_atomic(&path, |f| f.write_all(text.as_bytes()))
+                .map_err(|e| CliError::Run(format!("{}: {e}", path.display())))?;
+        }
+    }
+    Ok(tunnel)
+}
+
+/// The cycle means of one run, from the first stroke maximum after `settle` of the run to
+/// the last; with wings that do not flap (no turning point after `settle`), the time mean
+/// from there to the end.
+pub fn point(m: &Model, run: &Run, aoa_deg: f64, settle: f64) -> Result<Point, CliError> {
+    let start = settle * m.sim.duration;
+    let after: Vec<_> = run.extrema.iter().filter(|e| e.0 >= start).collect();
+    let maxima: Vec<f64> = after.iter().filter(|e| e.2).map(|e| e.0).collect();
+    let (t0, t1, cycles) = match maxima.len() {
+        _ if after.is_empty() => (start, f64::INFINITY, 0),
+        0 | 1 => {
+            return Err(CliError::Run(format!(
+                "{} at {aoa_deg} deg: no whole stroke cycle after {start:.3} s: run longer",
+                m.name
+            )))
+        }
+        k => (maxima[0], maxima[k - 1], k - 1),
+    };
+    let within: Vec<_> = run
+        .samples
+        .iter()
+        .filter(|s| s.t >= t0 && s.t < t1)
+        .collect();
+    let mean = |f: &dyn Fn(&crate::probe::Sample) -> f64| {
+        within.iter().map(|s| f(s)).sum::<f64>() / within.len().max(1) as f64
+    };
+    let (fx, fz) = (mean(&|s| s.aero_force[0]), mean(&|s| s.aero_force[2]));
+    let (sa, ca) = aoa_deg.to_radians().sin_cos();
+    Ok(Point {
+        aoa_deg,
+        lift_n: fx * sa + fz * ca,
+        thrust_n: fx * ca - fz * sa,
+        normal_force_n: fz,
+        pitch_nm: mean(&|s| s.aero_pitch),
+        flap_frequency_hz: if cycles > 0 {
+            cycles as f64 / (t1 - t0)
+        } else {
+            0.0
+        },
+        cycles,
+    })
+}
+
+/// Trim and static margin from the points (ordered by angle). The neutral point lies where
+/// the moment, transferred along the body's x axis, stops changing with the angle:
+/// M_P = M - d F_z for a point d ahead of the centre of mass, so d = dM/dF_z.
+pub fn reduce(m: &Model, speed: f64, com_x: f64, mass: f64, points: Vec<Point>) -> Tunnel {
+    let crossing = points
+        .windows(2)
+        .position(|w| (w[0].pitch_nm <= 0.0) != (w[1].pitch_nm <= 0.0));
+    let (i, j) = match crossing {
+        Some(k) => (k, k + 1),
+        None => (0, points.len() - 1),
+    };
+    let (a, b) = (&points[i], &points[j]);
+    let trim_aoa_deg = crossing
+        .map(|_| a.aoa_deg + (b.aoa_deg - a.aoa_deg) * a.pitch_nm / (a.pitch_nm - b.pitch_nm));
+    let dm = b.pitch_nm - a.pitch_nm;
+    let ahead = dm / (b.normal_force_n - a.normal_force_n);
+    let margin = -ahead;
+    let nose = m.fuselage.nose_x;
+    Tunnel {
+        scene: m.name.clone(),
+        speed_m_s: speed,
+        dc_mm: (nose - com_x) * 1e3,
+        weight_n: mass * m.sim.gravity,
+        trim_aoa_deg,
+        pitch_stiffness_nm_per_rad: dm / (b.aoa_deg - a.aoa_deg).to_radians(),
+        static_margin_mm: margin * 1e3,
+        static_margin_cbar: margin / m.wing.cbar,
+        neutral_point_mm: (nose - (com_x - margin)) * 1e3,
+        points,
+    }
+}
+
+pub fn csv(t: &Tunnel) -> String {
+    let mut s =
+        String::from("aoa_deg,lift_n,thrust_n,normal_force_n,pitch_nm,flap_frequency_hz,cycles\n");
+    for p in &t.points {
+        s += &format!(
+            "{},{},{},{},{},{},{}\n",
+            p.aoa_deg,
+            p.lift_n,
+            p.thrust_n,
+            p.normal_force_n,
+            p.pitch_nm,
+            p.flap_frequency_hz,
+            p.cycles
+        );
+    }
+    s
+}
+
+pub fn table(t: &Tunnel) -> String {
+    let mut s = format!(
+        "{} in a {:.2} m/s wind, clamped level; cycle means; centre of mass {:.1} mm behind the foremost point, weight {:.4} N\n",
+        t.scene, t.speed_m_s, t.dc_mm, t.weight_n
+    );
+    s += " aoa_deg   lift_n thrust_n  pitch_mnm  flap_hz  cycles   (pitch: nose-up +)\n";
+    for p in &t.points {
+        s += &format!(
+            "{:8.2} {:8.4} {:8.4} {:10.3} {:8.2} {:7}\n",
+            p.aoa_deg,
+            p.lift_n,
+            p.thrust_n,
+            p.pitch_nm * 1e3,
+            p.flap_frequency_hz,
+            p.cycles
+        );
+    }
+    s += &match t.trim_aoa_deg {
+        Some(a) => format!("trim at {a:.1} deg; "),
+        None => "no trim in the range; ".into(),
+    };
+    s += &format!(
+        "pitch stiffness {:+.2} mN m/rad ({}); neutral point {:.1} mm behind the foremost point, static margin {:+.1} mm ({:+.3} mean chords)\n",
+        t.pitch_stiffness_nm_per_rad * 1e3,
+        if t.pitch_stiffness_nm_per_rad < 0.0 {
+            "statically stable"
+        } else {
+            "statically unstable"
+        },
+        t.neutral_point_mm,
+        t.static_margin_mm,
+        t.static_margin_cbar
+    );
+    s
+}

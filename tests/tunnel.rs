@@ -1,0 +1,164 @@
+//! `brb tunnel`: the clamped robot in a steady wind. The loads it reports are checked against
+//! the blade-element equations summed by hand on wings that do not move, and its trim and
+//! neutral point against polars with known answers.
+
+mod common;
+
+use brb::aero::Coefficients;
+use brb::rapier::prelude::*;
+use brb::tunnel::{self, Point, TunnelOptions};
+use common::model;
+use std::path::PathBuf;
+
+const BENCH: &str = "scenes/bench-fixed.toml";
+const SPEED: f64 = 2.6;
+/// The band unwound, no weight, rigid wings, a fixed U_ref: the wings stay at the crank's
+/// top dead centre (maximum upstroke) and the air's load is steady. The dead centre is an
+/// unstable rest under the load: the crank creeps off it (0.007 deg by 0.04 s, 5 deg by
+/// 0.2 s), so the run is short.
+const STILL: [&str; 5] = [
+    "band.turns_wound=0.001",
+    "sim.gravity_m_s2=0",
+    "wing.feathering=false",
+    "aero.u_ref_m_s=2.6",
+    "sim.duration_s=0.06",
+];
+
+/// Eqs. (13)-(14), (19)-(20) on each strip of a flat wing held still in the wind U(-cos a, 0,
+/// sin a), each strip's force at its centre of pressure (the Dickinson law of the robot file),
+/// summed by hand: the z force and the pitching moment about the centre of mass.
+fn by_hand(m: &brb::model::Model, theta_a: f64, com: Vector, aoa: f64) -> (f64, f64) {
+    let w = &m.wing;
+    let wind = SPEED * Vector::new(-aoa.cos(), 0.0, aoa.sin());
+    let c = Coefficients::at(w.cbar * SPEED / m.aero.nu);
+    let (mut fz, mut pitch) = (0.0, 0.0);
+    for sign in [1.0, -1.0] {
+        for s in &m.aero.strips {
+            // The tied root stays at the rest pose; the rest of the wing is flapped up by theta_A.
+            let flap = if s.tied { 0.0 } else { theta_a };
+            let rot = Rotation::from_axis_angle(sign * Vector::X, flap);
+            let (d, th) = (w.dihedral, sign);
+            let span = rot * Vector::new(0.0, th * d.cos(), d.sin());
+            let normal = rot * Vector::new(0.0, -th * d.sin(), d.cos());
+            let chord = -Vector::X;
+            let root = Vector::new(w.spar_x, sign * m.thorax.d1, m.thorax.h);
+            let u = wind - span * wind.dot(span);
+            let alpha = u.dot(normal).abs().atan2(u.dot(chord).abs());
+            let q = 0.5 * m.aero.rho * u.length_squared() * s.chord * s.dr;
+            let drag = u.normalize() * q * c.drag(alpha);
+            let n_s = if u.dot(normal) >= 0.0 {
+                normal
+            } else {
+                -normal
+            };
+            let lift_dir = (n_s - u.normalize() * n_s.dot(u.normalize())).normalize();
+            let lift = lift_dir * q * c.lift(alpha);
+            let x_cp = 0.05 + 0.82 * alpha / std::f64::consts::PI;
+            let point = root + span * s.r + chord * (x_cp * s.chord);
+            let f = drag + lift;
+            fz += f.z;
+            pitch -= (point - com).cross(f).y;
+        }
+    }
+    (fz, pitch)
+}
+
+#[test]
+fn still_wings_carry_the_blade_element_loads_summed_by_hand() {
+    let sets: Vec<String> = STILL.iter().map(|s| s.to_string()).collect();
+    let opts = TunnelOptions {
+        scene: PathBuf::from(BENCH),
+        sets: sets.clone(),
+        speed: SPEED,
+        aoa_deg: (-10.0, 30.0, 3),
+        settle: 0.5,
+        ..Default::default()
+    };
+    let t = tunnel::run(&opts).unwrap();
+    let m = model(BENCH, &STILL);
+    let sim = brb::sim::Simulation::new(&m).unwrap();
+    let com = brb::probe::centre_of_mass(&sim.world);
+    let theta_a = sim
+        .world
+        .hinge_deflection("A", sim.world.sides[0].wing_base);
+    assert!(
+        theta_a.to_degrees() > 45.0,
+        "theta_A {}",
+        theta_a.to_degrees()
+    );
+    assert!(m.aero.strips.iter().any(|s| s.tied));
+    for p in &t.points {
+        assert_eq!(p.cycles, 0, "the wings flapped at {} deg", p.aoa_deg);
+        let (fz, pitch) = by_hand(&m, theta_a, com, p.aoa_deg.to_radians());
+        println!(
+            "{:+.0} deg: F_z {:.5} N (by hand {fz:.5}), pitch {:+.4} mN m (by hand {:+.4})",
+            p.aoa_deg,
+            p.normal_force_n,
+            p.pitch_nm * 1e3,
+            pitch * 1e3
+        );
+        assert!((p.normal_force_n - fz).abs() < 1e-3 * fz.abs().max(0.01));
+        assert!((p.pitch_nm - pitch).abs() < 1e-3 * pitch.abs().max(1e-3));
+    }
+}
+
+fn polar(aoa_deg: f64, pitch_nm: f64, normal_force_n: f64) -> Point {
+    Point {
+        aoa_deg,
+        lift_n: normal_force_n,
+        thrust_n: 0.0,
+        normal_force_n,
+        pitch_nm,
+        flap_frequency_hz: 8.0,
+        cycles: 4,
+    }
+}
+
+/// Linear polars with a known trim and a known point of the incremental force: a moment
+/// M = k (a - a0) from a normal force F = F0 + s a acting d behind the centre of mass has
+/// k = -d s, so the neutral point is d behind it.
+#[test]
+fn trim_and_neutral_point_of_linear_polars() {
+    let m = model(BENCH, &[]);
+    for (a0, d) in [(12.0, 0.015), (25.0, -0.02)] {
+        let s = 0.005; // N per degree
+        let points: Vec<Point> = (0..6)
+            .map(|i| {
+                let a = -10.0 + 10.0 * i as f64;
+                polar(a, -d * s * (a - a0), 0.01 + s * a)
+            })
+            .collect();
+        let com_x = -0.05;
+        let t = tunnel::reduce(&m, SPEED, com_x, 0.012, points);
+        let trim = t.trim_aoa_deg.unwrap();
+        assert!((trim - a0).abs() < 1e-9, "trim {trim} vs {a0}");
+        assert!(
+            (t.static_margin_mm - d * 1e3).abs() < 1e-9,
+            "{}",
+            t.static_margin_mm
+        );
+        assert_eq!(t.pitch_stiffness_nm_per_rad < 0.0, d > 0.0);
+        let np = (m.fuselage.nose_x - com_x + d) * 1e3;
+        assert!((t.neutral_point_mm - np).abs() < 1e-9);
+        assert!((t.static_margin_cbar - d / m.wing.cbar).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn bad_ranges_are_refused() {
+    for spec in ["10:0:5", "0:10", "0:10:1", "a:10:5", "0:nan:5"] {
+        let parsed = tunnel::parse_angles(spec);
+        let refused = match parsed {
+            Err(_) => true,
+            Ok(aoa_deg) => tunnel::run(&TunnelOptions {
+                scene: PathBuf::from(BENCH),
+                speed: SPEED,
+                aoa_deg,
+                settle: 0.5,
+                ..Default::default()
+            })
+            .is_err(),
+        };
+        assert!(refused, "{spec} was accepted");
+    }
+}
