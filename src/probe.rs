@@ -205,6 +205,23 @@ pub fn centre_of_mass_and_velocity(world: &World) -> (Vector, Vector) {
     (mx / m, mv / m)
 }
 
+/// The robot's angular momentum about its centre of mass, world frame: each body's spin
+/// plus its mass's moment of momentum relative to the centre of mass.
+pub fn angular_momentum(world: &World) -> Vector {
+    let (c, v) = centre_of_mass_and_velocity(world);
+    let bodies = world.bodies();
+    world.bodies.iter().fold(Vector::ZERO, |l, h| {
+        let rb = &bodies[*h];
+        let w_local = rb.rotation().inverse() * rb.angvel();
+        let inertia = rb
+            .mass_properties()
+            .local_mprops
+            .reconstruct_inertia_matrix();
+        let spin = *rb.rotation() * (inertia * w_local);
+        l + spin + (rb.center_of_mass() - c).cross(rb.linvel() - v) * rb.mass()
+    })
+}
+
 /// Reads the aerodynamics stage's last loads into the sample.
 pub fn read_aero(m: &Model, world: &World, stage: &aero::Stage, sample: &mut Sample) {
     let fus = world.bodies()[world.fuselage].position();

@@ -87,6 +87,51 @@ fn free_body_conserves_momentum() {
     );
 }
 
+/// With gravity and the air off, the angular momentum about the centre of mass keeps its
+/// release value (the release pitch rate's, -1.05e-4 kg m^2/s about y). Like the linear
+/// momentum it is conserved only to first order in the step: measured over 0.2 s, 2.3e-5
+/// kg m^2/s at the flight scenes' step (a fifth of the release value; 15 deg/s of whole-body
+/// pitch rate, nose-up), 1.5e-6 at 1e-5 s with 4 substeps of 4.
+#[test]
+fn free_body_conserves_angular_momentum() {
+    let drift = |sets: &[&str]| {
+        let mut all = vec![
+            "aero.model=none",
+            "sim.gravity_m_s2=0",
+            "sim.duration_s=0.2",
+        ];
+        all.extend_from_slice(sets);
+        let m = model(FLIGHT, &all);
+        let mut sim = brb::sim::Simulation::new(&m).unwrap();
+        let l0 = brb::probe::angular_momentum(&sim.world);
+        let mut worst: f64 = 0.0;
+        while sim.t < m.sim.duration - 1e-12 {
+            sim.step().unwrap();
+            worst = worst.max((brb::probe::angular_momentum(&sim.world) - l0).length());
+        }
+        println!("{sets:?}: release {l0:?} kg m^2/s, largest change {worst:.3e}");
+        (l0, worst)
+    };
+    let (l0, default) = drift(&[]);
+    let (_, fine) = drift(&[
+        "sim.dt_s=1e-5",
+        "sim.max_crank_step_deg=0.2",
+        "sim.substeps=4",
+        "sim.pgs_iterations=4",
+    ]);
+    // The release pitch rate about +y (nose-down positive) is -70 deg/s: nose up.
+    assert!(
+        l0.y < 0.0 && l0.x.abs() < 1e-12 && l0.z.abs() < 1e-12,
+        "{l0:?}"
+    );
+    assert!(default < 3e-5, "changed by {default:e} at the default step");
+    assert!(fine < 2.5e-6, "changed by {fine:e} at the fine step");
+    assert!(
+        fine < 0.5 * default,
+        "no convergence: {default:e} -> {fine:e}"
+    );
+}
+
 /// Unwound band, rigid wings, no air: the robot falls at g from its release until the first
 /// part reaches the floor, and the flight ends there.
 #[test]
