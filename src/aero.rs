@@ -314,6 +314,7 @@ pub fn centre_of_pressure_aft_of_quarter_chord(cp: CentreOfPressure, alpha: f64)
     match cp {
         CentreOfPressure::QuarterChord => 0.0,
         CentreOfPressure::Dickinson => 0.05 + 0.82 * alpha / std::f64::consts::PI - 0.25,
+        CentreOfPressure::FlatPlate => 0.5 * alpha / std::f64::consts::PI,
     }
 }
 

@@ -178,7 +178,7 @@ enum Command {
         #[arg(long)]
         speed: f64,
         /// Angles of attack, deg: FIRST:LAST:N.
-        #[arg(long, default_value = "-10:40:6")]
+        #[arg(long, default_value = "-10:40:6", allow_hyphen_values = true)]
         aoa: String,
         /// Averages start at the first stroke maximum after this share of the duration.
         #[arg(long, default_value_t = 0.5)]

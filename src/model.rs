@@ -229,6 +229,8 @@ pub struct FlightModel {
     pub release_velocity: Vector,
     /// Pitch rate as an angular velocity about the body's +y (positive = nose down).
     pub release_pitch_rate: f64,
+    /// Pitch about the body's +y at release (positive = nose down), rad.
+    pub release_pitch: f64,
     pub ground_z: f64,
     pub arena_min: Vector,
     pub arena_max: Vector,
@@ -363,6 +365,7 @@ impl Model {
             release_height: fl.release_height_m,
             release_velocity: Vector::new(fl.release_speed_m_s, 0.0, fl.release_climb_m_s),
             release_pitch_rate: fl.release_pitch_rate_deg_s.to_radians(),
+            release_pitch: fl.release_pitch_deg.to_radians(),
             ground_z: fl.ground_z_m,
             arena_min: Vector::from_array(fl.arena_min_m),
             arena_max: Vector::from_array(fl.arena_max_m),

@@ -125,6 +125,10 @@ pub enum CentreOfPressure {
     /// revolving wings by Dickinson et al. (1999) and used for passive pitching by Whitney
     /// and Wood (2010): a quarter chord at 47 deg, 0.37 c at 70 deg.
     Dickinson,
+    /// A flat plate's two exact limits joined linearly, x_cp / c = 0.25 + 0.5 alpha / pi: the
+    /// quarter chord of thin-aerofoil theory in attached flow, the mid-chord of symmetric
+    /// separation at 90 deg; 0.44 c at 70 deg.
+    FlatPlate,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -261,6 +265,8 @@ pub struct Flight {
     pub release_climb_m_s: f64,
     /// Pitch rate at release, the motion-capture sign (negative = nose going up).
     pub release_pitch_rate_deg_s: f64,
+    /// Pitch at release, the motion-capture sign (negative = nose up); 0 is level.
+    pub release_pitch_deg: f64,
     /// The floor: the flight ends at first contact.
     pub ground_z_m: f64,
     /// The tracked volume: leaving it also ends the flight.
@@ -1099,6 +1105,7 @@ fn aero(s: &LoadedScene) -> Result<(), SceneError> {
             "flight.release_pitch_rate_deg_s",
             f.release_pitch_rate_deg_s,
         ),
+        ("flight.release_pitch_deg", f.release_pitch_deg),
         ("flight.ground_z_m", f.ground_z_m),
     ] {
         finite(s, key, v)?;

@@ -47,7 +47,10 @@ impl<'m> Simulation<'m> {
     pub fn new(model: &'m Model) -> Result<Self, SimError> {
         let free = !model.fuselage.clamped;
         let base = if free {
-            Pose::from_translation(Vector::new(0.0, 0.0, model.flight.release_height))
+            Pose::from_parts(
+                Vector::new(0.0, 0.0, model.flight.release_height),
+                Rotation::from_axis_angle(Vector::Y, model.flight.release_pitch),
+            )
         } else {
             Pose::IDENTITY
         };

@@ -266,3 +266,21 @@ fn reported_wing_loads_are_the_applied_strip_forces() {
 fn close_enough(a: Vector, b: Vector) -> bool {
     (a - b).length() <= 1e-9 * (1.0 + b.length())
 }
+
+/// The centre-of-pressure laws, as fractions of the chord behind the leading edge: the
+/// quarter chord; Dickinson et al.'s 0.05 + 0.82 alpha / pi (0.05 c edge-on, 0.46 c
+/// broadside); the flat plate's quarter chord edge-on to mid-chord broadside.
+#[test]
+fn centre_of_pressure_laws_hold_their_limits() {
+    use brb::aero::centre_of_pressure_aft_of_quarter_chord as aft;
+    use brb::scene::CentreOfPressure::*;
+    let x_cp = |law, deg: f64| 0.25 + aft(law, deg.to_radians());
+    for deg in [0.0, 30.0, 70.0, 90.0] {
+        assert_eq!(x_cp(QuarterChord, deg), 0.25);
+    }
+    assert!((x_cp(Dickinson, 0.0) - 0.05).abs() < 1e-12);
+    assert!((x_cp(Dickinson, 90.0) - 0.46).abs() < 1e-12);
+    assert!((x_cp(FlatPlate, 0.0) - 0.25).abs() < 1e-12);
+    assert!((x_cp(FlatPlate, 90.0) - 0.5).abs() < 1e-12);
+    assert!((x_cp(FlatPlate, 70.0) - (0.25 + 0.25 * 70.0 / 90.0)).abs() < 1e-12);
+}
