@@ -145,9 +145,15 @@ pub struct Stage {
     pub wrenches: Wrenches,
 }
 
-/// Force and torque about the centre of mass that the air put on the left wing, the right
-/// wing and the fuselage (through the hindwing's tie), in that order.
+/// Force and torque about the centre of mass that the air put on each of
+/// [`loaded_bodies`].
 pub type Wrenches = [(Vector, Vector); 3];
+
+/// The bodies the air loads: the left wing, the right wing and the fuselage (through the
+/// hindwing's tie), in the order of [`Wrenches`].
+pub fn loaded_bodies(world: &World) -> [RigidBodyHandle; 3] {
+    [world.sides[0].wing, world.sides[1].wing, world.fuselage]
+}
 
 impl Stage {
     pub fn new(m: &Model) -> Self {
@@ -220,8 +226,12 @@ impl Stage {
         let coeffs = Coefficients::at(self.reynolds(m));
         let fixed_alpha = (a.aoa == AoaMode::Paper).then_some(a.paper_aoa);
         let frame = world.frame();
+        let loaded = loaded_bodies(world);
         let bodies = &mut world.physics.bodies;
         let fus = &bodies[world.fuselage];
+        // Per loaded body (left wing, right wing, fuselage): the force and its moment about
+        // the world origin.
+        let mut about_o = [(Vector::ZERO, Vector::ZERO); 3];
         for (i, side) in world.sides.iter().enumerate() {
             let rb = &bodies[side.wing];
             let wing = wing_frame(&m.wing, side.sign, rb.rotation());
@@ -231,7 +241,6 @@ impl Stage {
             let tie = wing_frame(&m.wing, side.sign, fus.rotation());
             let tie_origin = frame.transform_point(wing::spar_root(m, side.sign));
             let mut loads = WingLoads::default();
-            let mut on_wing = (Vector::ZERO, Vector::ZERO);
             for (strip, out) in a.strips.iter().zip(self.strips[i].iter_mut()) {
                 let (body, f_frame, o) = if strip.tied {
                     (fus, &tie, tie_origin)
@@ -257,11 +266,11 @@ impl Stage {
                 loads.lift += f.lift;
                 loads.drag_n += f.drag.length();
                 loads.lift_n += f.lift.length();
-                loads.moment_o += f.point.cross(force);
-                if !strip.tied {
-                    on_wing.0 += force;
-                    on_wing.1 += f.point.cross(force);
-                }
+                let moment = f.point.cross(force);
+                loads.moment_o += moment;
+                let on = &mut about_o[if strip.tied { 2 } else { i }];
+                on.0 += force;
+                on.1 += moment;
                 *out = f;
             }
             // The angle of attack at R2, for the probes (a strip of zero width there).
@@ -278,22 +287,21 @@ impl Stage {
             // The flapping hinge A lies on the body x axis through the spar root; the tied
             // strips' load does not reach it.
             let axis = fus.rotation() * (side.sign * Vector::X);
-            loads.flap_moment = axis.dot(on_wing.1 - origin.cross(on_wing.0));
+            let (f, m) = about_o[i];
+            loads.flap_moment = axis.dot(m - origin.cross(f));
             self.loads[i] = loads;
+        }
+        for ((w, (f, m)), h) in self.wrenches.iter_mut().zip(about_o).zip(loaded) {
+            *w = (f, m - bodies[h].center_of_mass().cross(f));
         }
         for (i, side) in world.sides.iter().enumerate() {
             for (strip, f) in a.strips.iter().zip(&self.strips[i]) {
-                let (handle, k) = if strip.tied {
-                    (world.fuselage, 2)
+                let handle = if strip.tied {
+                    world.fuselage
                 } else {
-                    (side.wing, i)
+                    side.wing
                 };
-                let rb = &mut bodies[handle];
-                let force = f.drag + f.lift;
-                rb.add_force_at_point(force, f.point, true);
-                let w = &mut self.wrenches[k];
-                w.0 += force;
-                w.1 += (f.point - rb.center_of_mass()).cross(force);
+                bodies[handle].add_force_at_point(f.drag + f.lift, f.point, true);
             }
         }
     }

@@ -108,7 +108,7 @@ impl<'m> Simulation<'m> {
         w.physics.bodies[w.fuselage].add_torque(-tau, true);
         // Aerodynamics; the velocities of the bodies it loaded, for its work over the step.
         self.aero.apply(m, w);
-        let loaded = [w.sides[0].wing, w.sides[1].wing, w.fuselage];
+        let loaded = aero::loaded_bodies(w);
         let before = loaded.map(|h| {
             let rb = &w.physics.bodies[h];
             (rb.linvel(), rb.angvel())
