@@ -257,3 +257,35 @@ fn flight_metrics_of_a_synthetic_glide() {
         assert!((f - 8.0).abs() < 0.1, "{f}");
     }
 }
+
+/// `flight.release_pitch_deg` releases the robot at that pitch (the motion-capture sign,
+/// negative = nose up), its point D at the release height and its mechanism as at a level
+/// release.
+#[test]
+fn release_pitch_sets_the_first_attitude() {
+    let release = |sets: &[&str]| {
+        let mut all = vec!["sim.duration_s=0.001"];
+        all.extend_from_slice(sets);
+        let m = model(FLIGHT, &all);
+        let sim = brb::sim::Simulation::new(&m).unwrap();
+        (
+            sim.sample(),
+            sim.world.frame().translation,
+            m.flight.release_height,
+        )
+    };
+    let (a, d_a, h) = release(&[]);
+    let (b, d_b, _) = release(&["flight.release_pitch_deg=-28"]);
+    assert!(a.rpy[1].abs() < 1e-12, "level: {:?}", a.rpy);
+    let pitch = b.rpy[1].to_degrees();
+    assert!((pitch + 28.0).abs() < 1e-9, "pitched: {pitch} deg");
+    assert!(
+        b.rpy[0].abs() < 1e-12 && b.rpy[2].abs() < 1e-12,
+        "{:?}",
+        b.rpy
+    );
+    assert!((d_a.z - h).abs() < 1e-12 && (d_b - d_a).length() < 1e-12);
+    for i in 0..2 {
+        assert!((a.theta_a[i] - b.theta_a[i]).abs() < 1e-9);
+    }
+}
