@@ -12,7 +12,9 @@
 //! - `quadratic`: the lumped drag moment `-c theta_A'|theta_A'|` on each flapping hinge, for
 //!   testing the mechanism on its own.
 //!
-//! The air acts on the wings only: there is no reaction on the fuselage.
+//! The air acts on the wings and, through the hindwing's tie (`wing.hindwing_tie`: the root
+//! strips inside the tied inner edge keep the wing's rest pose on the frame), on the
+//! fuselage; there is no body drag.
 
 use crate::model::{Model, Strip};
 use crate::rapier::prelude::*;
@@ -197,7 +199,8 @@ impl Stage {
         self.cycle_start = Some((t, at));
     }
 
-    /// Computes the air's forces on both wings and adds them to the wing bodies.
+    /// Computes the air's forces on both wings and adds them to the bodies that carry them
+    /// ([`loaded_bodies`]).
     pub fn apply(&mut self, m: &Model, world: &mut World) {
         self.loads = [WingLoads::default(); 2];
         self.wrenches = Wrenches::default();

@@ -30,6 +30,24 @@ impl CliError {
     }
 }
 
+/// `--jobs 0` is refused before anything runs.
+pub fn check_jobs(jobs: Option<usize>) -> Result<(), CliError> {
+    if jobs == Some(0) {
+        return Err(CliError::Usage(
+            "--jobs 0: at least one run at a time".into(),
+        ));
+    }
+    Ok(())
+}
+
+/// The rayon pool of `--jobs` threads (default: one per core).
+pub fn thread_pool(jobs: Option<usize>) -> Result<rayon::ThreadPool, CliError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.unwrap_or(0))
+        .build()
+        .map_err(|e| CliError::Run(e.to_string()))
+}
+
 /// Loads and compiles a scene with `--set` overrides and an optional duration.
 pub fn load_model(path: &Path, sets: &[String], duration: Option<f64>) -> Result<Model, CliError> {
     let mut sets = sets.to_vec();

@@ -46,11 +46,7 @@ pub struct Comparison {
 
 /// Checks every scene, runs them all, writes the outputs.
 pub fn run(opts: &CompareOptions) -> Result<(Comparison, Vec<RunOutput>), CliError> {
-    if opts.jobs == Some(0) {
-        return Err(CliError::Usage(
-            "--jobs 0: at least one run at a time".into(),
-        ));
-    }
+    cli::check_jobs(opts.jobs)?;
     // Every scene is checked before any runs, so bad input writes nothing.
     let models = opts
         .scenes
@@ -67,10 +63,7 @@ pub fn run(opts: &CompareOptions) -> Result<(Comparison, Vec<RunOutput>), CliErr
             )));
         }
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.jobs.unwrap_or(0))
-        .build()
-        .map_err(|e| CliError::Run(e.to_string()))?;
+    let pool = cli::thread_pool(opts.jobs)?;
     // One recording holds all runs, side by side in space and overlaid in the plots.
     let refs: Vec<&Model> = models.iter().collect();
     let file = Some(opts.out.join(format!("{RECORDING}.rrd")));

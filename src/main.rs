@@ -269,11 +269,7 @@ fn execute(command: Command) -> Result<(), CliError> {
             jobs,
             scenes,
         } => {
-            if jobs == Some(0) {
-                return Err(CliError::Usage(
-                    "--jobs 0: at least one run at a time".into(),
-                ));
-            }
+            cli::check_jobs(jobs)?;
             let opts = brb::study::StudyOptions {
                 out: out.clone(),
                 scenes,

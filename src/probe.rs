@@ -100,10 +100,19 @@ pub fn body_kinetic_energy(rb: &RigidBody) -> f64 {
     if !rb.is_dynamic() {
         return 0.0;
     }
-    let mp = &rb.mass_properties().local_mprops;
-    let w_local = rb.rotation().inverse() * rb.angvel();
-    let iw = mp.reconstruct_inertia_matrix() * w_local;
+    let (w_local, iw) = spin(rb);
     0.5 * rb.mass() * rb.linvel().length_squared() + 0.5 * w_local.dot(iw)
+}
+
+/// A body's angular velocity and its angular momentum about its centre of mass, both in the
+/// body's frame.
+fn spin(rb: &RigidBody) -> (Vector, Vector) {
+    let w_local = rb.rotation().inverse() * rb.angvel();
+    let inertia = rb
+        .mass_properties()
+        .local_mprops
+        .reconstruct_inertia_matrix();
+    (w_local, inertia * w_local)
 }
 
 /// Energy stored in a hinge's spring.
@@ -190,6 +199,12 @@ pub fn centre_of_mass(world: &World) -> Vector {
     centre_of_mass_and_velocity(world).0
 }
 
+/// The robot's mass: every body's.
+pub fn mass(world: &World) -> f64 {
+    let bodies = world.bodies();
+    world.bodies.iter().map(|h| bodies[*h].mass()).sum()
+}
+
 /// The robot's centre of mass and its velocity, world frame.
 pub fn centre_of_mass_and_velocity(world: &World) -> (Vector, Vector) {
     let bodies = world.bodies();
@@ -212,13 +227,8 @@ pub fn angular_momentum(world: &World) -> Vector {
     let bodies = world.bodies();
     world.bodies.iter().fold(Vector::ZERO, |l, h| {
         let rb = &bodies[*h];
-        let w_local = rb.rotation().inverse() * rb.angvel();
-        let inertia = rb
-            .mass_properties()
-            .local_mprops
-            .reconstruct_inertia_matrix();
-        let spin = *rb.rotation() * (inertia * w_local);
-        l + spin + (rb.center_of_mass() - c).cross(rb.linvel() - v) * rb.mass()
+        let own = *rb.rotation() * spin(rb).1;
+        l + own + (rb.center_of_mass() - c).cross(rb.linvel() - v) * rb.mass()
     })
 }
 

@@ -379,10 +379,6 @@ pub struct RunRecord {
     pub metrics: Metrics,
 }
 
-fn run_err(e: impl std::fmt::Display) -> CliError {
-    CliError::Run(e.to_string())
-}
-
 /// Runs the study and writes its files; returns the report.
 pub fn run(opts: &StudyOptions) -> Result<StudyReport, CliError> {
     let variants = variants(opts);
@@ -400,10 +396,7 @@ pub fn run(opts: &StudyOptions) -> Result<StudyReport, CliError> {
         .map_err(|e| CliError::Run(format!("{}: cannot create: {e}", csv_dir.display())))?;
 
     let bar = cli::progress_bar(variants.len(), opts.progress);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.jobs.unwrap_or(0))
-        .build()
-        .map_err(run_err)?;
+    let pool = cli::thread_pool(opts.jobs)?;
     let results: Vec<Result<VariantRun, CliError>> = pool.install(|| {
         variants
             .par_iter()

@@ -244,15 +244,8 @@ struct Outcome {
 pub fn run(opts: &SweepOptions) -> Result<SweepReport, CliError> {
     let points = points(&opts.axes, opts.trials, opts.seed)?;
     check_overrides(opts)?;
-    if opts.jobs == Some(0) {
-        return Err(CliError::Usage(
-            "--jobs 0: at least one run at a time".into(),
-        ));
-    }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.jobs.unwrap_or(0))
-        .build()
-        .map_err(|e| CliError::Run(e.to_string()))?;
+    cli::check_jobs(opts.jobs)?;
+    let pool = cli::thread_pool(opts.jobs)?;
     let total = points.len();
     let load = |i: usize| {
         let mut sets = opts.sets.clone();

@@ -109,11 +109,7 @@ pub fn run(opts: &TunnelOptions) -> Result<Tunnel, CliError> {
             opts.settle
         )));
     }
-    if opts.jobs == Some(0) {
-        return Err(CliError::Usage(
-            "--jobs 0: at least one run at a time".into(),
-        ));
-    }
+    cli::check_jobs(opts.jobs)?;
     let angles: Vec<f64> = (0..n)
         .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
         .collect();
@@ -132,10 +128,7 @@ pub fn run(opts: &TunnelOptions) -> Result<Tunnel, CliError> {
             cli::load_model(&opts.scene, &sets, opts.duration)
         })
         .collect::<Result<Vec<Model>, _>>()?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.jobs.unwrap_or(0))
-        .build()
-        .map_err(|e| CliError::Run(e.to_string()))?;
+    let pool = cli::thread_pool(opts.jobs)?;
     let runs = pool.install(|| {
         models
             .par_iter()
@@ -151,12 +144,7 @@ pub fn run(opts: &TunnelOptions) -> Result<Tunnel, CliError> {
     let m = &models[0];
     let first = crate::sim::Simulation::new(m).map_err(|e| CliError::Run(e.to_string()))?;
     let com = crate::probe::centre_of_mass(&first.world);
-    let mass: f64 = first
-        .world
-        .bodies
-        .iter()
-        .map(|h| first.world.bodies()[*h].mass())
-        .sum();
+    let mass = crate::probe::mass(&first.world);
     let tunnel = reduce(m, opts.speed, com.x, mass, runs);
     if let Some(dir) = &opts.out {
         std::fs::create_dir_all(dir)

@@ -19,12 +19,7 @@ fn mass_and_centre_of_mass_match_the_paper() {
     ] {
         let m = model(scene, &[]);
         let sim = brb::sim::Simulation::new(&m).unwrap();
-        let mass: f64 = sim
-            .world
-            .bodies
-            .iter()
-            .map(|h| sim.world.bodies()[*h].mass())
-            .sum();
+        let mass = brb::probe::mass(&sim.world);
         let com = brb::probe::centre_of_mass(&sim.world);
         let dc = (m.fuselage.nose_x - com.x) * 1e3;
         println!("{scene}: {:.3} g, d_c {dc:.2} mm", mass * 1e3);
