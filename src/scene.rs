@@ -210,7 +210,7 @@ pub struct Wing {
     pub feathering: bool,
     /// Torsional stiffness of the feathering hinge (stands in for the hindwing rod tie).
     pub feather_k_mnm_per_rad: f64,
-    /// The hindwing's inner edge tied to the frame rod (Section II-B): the planform inside
+    /// The hindwing's inner edge tied to the frame rod (Section II-C): the planform inside
     /// the tie (r < l7 sin Phi) moves with the fuselage, and its air load acts on it.
     pub hindwing_tie: bool,
 }
