@@ -112,6 +112,12 @@ fn chord(l6: f64, l7: f64, cr: f64, phi: f64, r: f64) -> f64 {
     }
 }
 
+/// The inertia of a unit point mass at offset `d` (the parallel-axis term): |d|^2 1 - d d^T.
+pub fn offset_inertia(d: Vector) -> Matrix {
+    Matrix::from_diagonal(Vector::splat(d.length_squared()))
+        - Matrix::from_cols(d * d.x, d * d.y, d * d.z)
+}
+
 /// Mass properties from a centre of mass, a mass and an inertia tensor (body frame).
 ///
 /// parry's eigen-decomposition (glamx 0.3) decides degeneracy with an absolute threshold, so
@@ -280,6 +286,7 @@ pub struct SimParams {
     pub max_loop_drift: f64,
     pub max_crank_step: f64,
     pub slider_layout: SliderLayout,
+    pub conserve_momentum: bool,
 }
 
 /// The compiled model.
@@ -403,6 +410,7 @@ impl Model {
             max_loop_drift: sim_s.max_loop_drift_mm * MM,
             max_crank_step: sim_s.max_crank_step_deg.to_radians(),
             slider_layout: sim_s.slider_layout,
+            conserve_momentum: sim_s.conserve_momentum,
         };
         Ok(Model {
             name: s.name.clone(),

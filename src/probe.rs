@@ -232,6 +232,21 @@ pub fn angular_momentum(world: &World) -> Vector {
     })
 }
 
+/// The robot's inertia tensor about its centre of mass `c`, world axes.
+pub fn inertia_about(world: &World, c: Vector) -> Matrix {
+    let bodies = world.bodies();
+    world.bodies.iter().fold(Matrix::ZERO, |i, h| {
+        let rb = &bodies[*h];
+        let r = Matrix::from_quat(*rb.rotation());
+        let own = r
+            * rb.mass_properties()
+                .local_mprops
+                .reconstruct_inertia_matrix()
+            * r.transpose();
+        i + own + crate::model::offset_inertia(rb.center_of_mass() - c) * rb.mass()
+    })
+}
+
 /// Reads the aerodynamics stage's last loads into the sample.
 pub fn read_aero(m: &Model, world: &World, stage: &aero::Stage, sample: &mut Sample) {
     let fus = world.bodies()[world.fuselage].position();

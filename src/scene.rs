@@ -321,6 +321,10 @@ pub struct Sim {
     pub max_crank_step_deg: f64,
     /// Where the tree is cut to close the crank-slider loop.
     pub slider_layout: SliderLayout,
+    /// In free flight, restore after every step the momentum and angular momentum that the
+    /// external forces (gravity, the air) leave: rapier's multibody conserves them only to
+    /// first order in the step.
+    pub conserve_momentum: bool,
 }
 
 /// A whole scene, every value present, units as written.

@@ -1,5 +1,5 @@
 //! The simulation loop, one named stage after another:
-//! band torque -> aerodynamics -> hinge springs -> rapier step -> probes -> watch.
+//! band torque -> aerodynamics -> hinge springs -> rapier step -> momentum -> probes -> watch.
 
 use crate::model::Model;
 use crate::probe::{self, Sample};
@@ -41,6 +41,9 @@ pub struct Simulation<'m> {
     pub end: Option<flight::FlightEnd>,
     /// What the divergence watch compares against, fixed at the start.
     watch: Watch,
+    /// In free flight with `sim.conserve_momentum`: the momentum and the angular momentum
+    /// about the centre of mass that the external forces leave the robot.
+    momentum: Option<(Vector, Vector)>,
 }
 
 impl<'m> Simulation<'m> {
@@ -56,9 +59,11 @@ impl<'m> Simulation<'m> {
         };
         let mut world = World::build(model, base)
             .ok_or(SimError::Assembly(model.crank.start_angle.to_degrees()))?;
-        world.set_rigid_velocity(
+        let origin = world.frame().translation;
+        world.add_rigid_velocity(
             model.flight.release_velocity,
             Vector::Y * model.flight.release_pitch_rate,
+            origin,
         );
         let crank_wrapped = probe::crank_angle_wrapped(&world);
         let mut sim = Simulation {
@@ -80,7 +85,13 @@ impl<'m> Simulation<'m> {
             ground: free.then(|| flight::Ground::new(model)),
             end: None,
             watch: Watch::default(),
+            momentum: None,
         };
+        if free && model.sim.conserve_momentum {
+            let (_, v) = probe::centre_of_mass_and_velocity(&sim.world);
+            let p = v * probe::mass(&sim.world);
+            sim.momentum = Some((p, probe::angular_momentum(&sim.world)));
+        }
         let s = sim.sample();
         sim.theta_a = s.theta_a;
         sim.turning = metrics::TurningPoints::new(metrics::TURNING_BAND, s.mean_theta_a());
@@ -113,6 +124,20 @@ impl<'m> Simulation<'m> {
             let rb = &w.physics.bodies[h];
             (rb.linvel(), rb.angvel())
         });
+        // The external impulse rate on the whole robot: gravity and the air's wrenches, the
+        // latter's moment taken about the centre of mass.
+        let external = self.momentum.map(|_| {
+            let bodies = &w.physics.bodies;
+            let c = probe::centre_of_mass(w);
+            let weight = w.physics.gravity * probe::mass(w);
+            loaded.iter().zip(self.aero.wrenches).fold(
+                (weight, Vector::ZERO),
+                |(f_sum, tau_sum), (h, (f, tau))| {
+                    let x = bodies[*h].center_of_mass();
+                    (f_sum + f, tau_sum + tau + (x - c).cross(f))
+                },
+            )
+        });
         // Loop-closing hinges: their springs as explicit torque pairs.
         for h in &w.hinges {
             h.apply_explicit(&mut w.physics.bodies);
@@ -143,6 +168,17 @@ impl<'m> Simulation<'m> {
         };
         w.physics.integration_parameters.dt = dt;
         w.physics.step();
+        // Momentum: what the step should have left, restored by a rigid motion of the whole
+        // robot (rapier's multibody drifts at first order in the step: tests/flight.rs).
+        if let (Some((p, l)), Some((f, tau))) = (&mut self.momentum, external) {
+            *p += f * dt;
+            *l += tau * dt;
+            let mass = probe::mass(w);
+            let (c, v) = probe::centre_of_mass_and_velocity(w);
+            let dv = (*p - v * mass) / mass;
+            let dw = probe::inertia_about(w, c).inverse() * (*l - probe::angular_momentum(w));
+            w.add_rigid_velocity(dv, dw, c);
+        }
         self.t += dt;
         self.steps += 1;
         // Probes that integrate over the step: crank angle, band and air work.

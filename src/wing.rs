@@ -41,9 +41,11 @@ pub fn mass_properties(w: &WingModel, sign: f64) -> MassProperties {
     let about_root = basis * local * basis.transpose();
     let com = e_r * w.rc - Vector::X * w.com_chord;
     // Parallel-axis theorem back to the centre of mass.
-    let shift = Matrix::from_diagonal(Vector::splat(com.length_squared()))
-        - Matrix::from_cols(com * com.x, com * com.y, com * com.z);
-    crate::model::mass_properties(com, w.m1, about_root - shift * w.m1)
+    crate::model::mass_properties(
+        com,
+        w.m1,
+        about_root - crate::model::offset_inertia(com) * w.m1,
+    )
 }
 
 /// Inserts one wing on its wing base.

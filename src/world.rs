@@ -473,13 +473,13 @@ impl World {
         })
     }
 
-    /// Gives the whole robot the rigid motion of a free fuselage: velocity `v` of the
-    /// robot frame's origin and angular velocity `w`, world frame (no-op when clamped).
-    pub fn set_rigid_velocity(&mut self, v: Vector, w: Vector) {
+    /// Adds to the whole robot a rigid motion of the free fuselage: velocity `v` of the
+    /// point `at` and angular velocity `w`, world frame (no-op when clamped). The joints'
+    /// own rates are kept.
+    pub fn add_rigid_velocity(&mut self, v: Vector, w: Vector, at: Vector) {
         if !self.physics.bodies[self.fuselage].is_dynamic() {
             return;
         }
-        let origin = self.frame().translation;
         let Some((mb, _)) = self
             .root_joint
             .and_then(|h| self.physics.multibody_joints.get_mut(h))
@@ -487,19 +487,20 @@ impl World {
             return;
         };
         // A free root's six coordinates come first: the velocity of the root body's centre of
-        // mass, then its angular velocity, world axes.
+        // mass, then its angular velocity, world axes; the links' velocities follow from them.
         let root = &self.physics.bodies[self.fuselage];
-        let v_root = v + w.cross(root.center_of_mass() - origin);
+        let v_root = v + w.cross(root.center_of_mass() - at);
         let mut q = mb.generalized_velocity_mut();
         for i in 0..3 {
-            q[i] = v_root[i];
-            q[3 + i] = w[i];
+            q[i] += v_root[i];
+            q[3 + i] += w[i];
         }
         for h in &self.bodies {
             let rb = &mut self.physics.bodies[*h];
-            let lin = v + w.cross(rb.center_of_mass() - origin);
+            let lin = rb.linvel() + v + w.cross(rb.center_of_mass() - at);
+            let ang = rb.angvel() + w;
             rb.set_linvel(lin, true);
-            rb.set_angvel(w, true);
+            rb.set_angvel(ang, true);
         }
     }
 

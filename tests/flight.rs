@@ -4,6 +4,7 @@
 mod common;
 
 use brb::flight::{FlightMetrics, Track};
+use brb::rapier::prelude::Vector;
 use common::{model, run};
 
 const FLIGHT: &str = "scenes/flight-undulating.toml";
@@ -33,98 +34,94 @@ fn mass_and_centre_of_mass_match_the_paper() {
     }
 }
 
-/// With gravity and the air off, only internal forces act (band, springs, joints): the
-/// centre of mass keeps its release velocity. rapier's multibody conserves momentum only to
-/// first order in its step (the dead-centre passages dominate): measured over 0.2 s, 32 mm/s
-/// at the flight scenes' step (5e-4 s and 0.5 deg of crank, one substep), 2.0 mm/s at 1e-5 s
-/// and 0.2 deg with 4 substeps of 4.
-#[test]
-fn free_body_conserves_momentum() {
-    let change = |sets: &[&str]| {
-        let mut all = vec![
-            "aero.model=none",
-            "sim.gravity_m_s2=0",
-            "sim.duration_s=0.2",
-        ];
-        all.extend_from_slice(sets);
-        let r = run(&model(FLIGHT, &all));
-        let v0 = r.samples[0].com_vel;
-        let worst = r
-            .samples
-            .iter()
-            .map(|s| {
-                (0..3)
-                    .map(|i| (s.com_vel[i] - v0[i]).abs())
-                    .fold(0.0, f64::max)
-            })
-            .fold(0.0, f64::max);
-        println!("{sets:?}: release velocity {v0:?}, largest change {worst:.3e} m/s");
-        worst
-    };
-    let default = change(&[]);
-    let fine = change(&[
-        "sim.dt_s=1e-5",
-        "sim.max_crank_step_deg=0.2",
-        "sim.substeps=4",
-        "sim.pgs_iterations=4",
-    ]);
-    assert!(
-        default < 0.04,
-        "momentum changed by {default} m/s at the default step"
-    );
-    assert!(
-        fine < 0.005,
-        "momentum changed by {fine} m/s at the fine step"
-    );
-    assert!(
-        fine < 0.5 * default,
-        "no convergence: {default} -> {fine} m/s"
-    );
+/// The fine solver: 1e-5 s, 0.2 deg, 4 substeps of 4 iterations.
+const FINE: [&str; 4] = [
+    "sim.dt_s=1e-5",
+    "sim.max_crank_step_deg=0.2",
+    "sim.substeps=4",
+    "sim.pgs_iterations=4",
+];
+/// rapier's own integration, without the momentum stage.
+const RAW: &str = "sim.conserve_momentum=false";
+
+/// Largest change over 0.2 s, gravity and air off, of the centre of mass's velocity (m/s)
+/// and of the angular momentum about it (kg m^2/s), and the release angular momentum.
+fn momentum_drift(sets: &[&str]) -> (f64, f64, Vector) {
+    let mut all = vec![
+        "aero.model=none",
+        "sim.gravity_m_s2=0",
+        "sim.duration_s=0.2",
+    ];
+    all.extend_from_slice(sets);
+    let m = model(FLIGHT, &all);
+    let mut sim = brb::sim::Simulation::new(&m).unwrap();
+    let v0 = brb::probe::centre_of_mass_and_velocity(&sim.world).1;
+    let l0 = brb::probe::angular_momentum(&sim.world);
+    let (mut dv, mut dl): (f64, f64) = (0.0, 0.0);
+    while sim.t < m.sim.duration - 1e-12 {
+        sim.step().unwrap();
+        let v = brb::probe::centre_of_mass_and_velocity(&sim.world).1;
+        dv = dv.max((v - v0).abs().max_element());
+        dl = dl.max((brb::probe::angular_momentum(&sim.world) - l0).length());
+    }
+    println!("{sets:?}: release {v0:?} m/s, {l0:?} kg m^2/s; largest change {dv:.3e} m/s, {dl:.3e} kg m^2/s");
+    (dv, dl, l0)
 }
 
-/// With gravity and the air off, the angular momentum about the centre of mass keeps its
-/// release value (the release pitch rate's, -1.05e-4 kg m^2/s about y). Like the linear
-/// momentum it is conserved only to first order in the step: measured over 0.2 s, 2.3e-5
-/// kg m^2/s at the flight scenes' step (a fifth of the release value; 15 deg/s of whole-body
-/// pitch rate, nose-up), 1.5e-6 at 1e-5 s with 4 substeps of 4.
+/// With gravity and the air off, only internal forces act (band, springs, joints): the
+/// centre of mass keeps its release velocity and the angular momentum about it its release
+/// value (-1.05e-4 kg m^2/s about y, the release pitch rate's). rapier's multibody conserves
+/// both only to first order in its step (the dead-centre passages dominate); measured over
+/// 0.2 s: 32 mm/s and 2.3e-5 kg m^2/s at the flight scenes' step (a fifth of the release
+/// value, 15 deg/s of whole-body pitch rate, nose-up), 2.0 mm/s and 1.5e-6 with the fine
+/// solver. The momentum stage (`sim.conserve_momentum`, on in the robot file) restores them
+/// after every step: 1e-15 m/s and 4e-19 kg m^2/s.
 #[test]
-fn free_body_conserves_angular_momentum() {
-    let drift = |sets: &[&str]| {
-        let mut all = vec![
-            "aero.model=none",
-            "sim.gravity_m_s2=0",
-            "sim.duration_s=0.2",
-        ];
-        all.extend_from_slice(sets);
-        let m = model(FLIGHT, &all);
-        let mut sim = brb::sim::Simulation::new(&m).unwrap();
-        let l0 = brb::probe::angular_momentum(&sim.world);
-        let mut worst: f64 = 0.0;
-        while sim.t < m.sim.duration - 1e-12 {
-            sim.step().unwrap();
-            worst = worst.max((brb::probe::angular_momentum(&sim.world) - l0).length());
-        }
-        println!("{sets:?}: release {l0:?} kg m^2/s, largest change {worst:.3e}");
-        (l0, worst)
-    };
-    let (l0, default) = drift(&[]);
-    let (_, fine) = drift(&[
-        "sim.dt_s=1e-5",
-        "sim.max_crank_step_deg=0.2",
-        "sim.substeps=4",
-        "sim.pgs_iterations=4",
-    ]);
-    // The release pitch rate about +y (nose-down positive) is -70 deg/s: nose up.
+fn free_body_conserves_momentum() {
+    let (dv, dl, l0) = momentum_drift(&[]);
     assert!(
         l0.y < 0.0 && l0.x.abs() < 1e-12 && l0.z.abs() < 1e-12,
         "{l0:?}"
     );
-    assert!(default < 3e-5, "changed by {default:e} at the default step");
-    assert!(fine < 2.5e-6, "changed by {fine:e} at the fine step");
+    assert!(dv < 1e-12, "velocity changed by {dv} m/s");
+    assert!(dl < 1e-15, "angular momentum changed by {dl:e}");
+    // rapier alone, to first order in the step.
+    let (raw_dv, raw_dl, _) = momentum_drift(&[RAW]);
+    let mut fine_raw = FINE.to_vec();
+    fine_raw.push(RAW);
+    let (fine_dv, fine_dl, _) = momentum_drift(&fine_raw);
+    assert!(raw_dv < 0.04 && raw_dl < 3e-5, "{raw_dv} m/s, {raw_dl:e}");
     assert!(
-        fine < 0.5 * default,
-        "no convergence: {default:e} -> {fine:e}"
+        fine_dv < 0.005 && fine_dl < 2.5e-6,
+        "{fine_dv} m/s, {fine_dl:e}"
     );
+    assert!(
+        fine_dv < 0.5 * raw_dv && fine_dl < 0.5 * raw_dl,
+        "no convergence"
+    );
+}
+
+/// In flight (gravity and air on) the momentum stage removes most of the flight scenes'
+/// error: after 0.5 s the centre of mass is 6.6 mm from where the fine solver puts it, against
+/// 40 mm without the stage (the fine solver itself moves 0.1 mm with it).
+#[test]
+fn momentum_stage_brings_the_flight_step_near_the_fine_solver() {
+    let end = |sets: &[&str]| {
+        let mut all = vec!["sim.duration_s=0.5"];
+        all.extend_from_slice(sets);
+        let r = run(&model(FLIGHT, &all));
+        Vector::from_array(r.samples.last().unwrap().com)
+    };
+    let fine = end(&FINE);
+    let (on, raw) = (end(&[]), end(&[RAW]));
+    let (e_on, e_raw) = ((on - fine).length(), (raw - fine).length());
+    println!(
+        "after 0.5 s: {:.1} mm with the momentum stage, {:.1} mm without",
+        e_on * 1e3,
+        e_raw * 1e3
+    );
+    assert!(e_on < 0.012, "{e_on} m");
+    assert!(e_raw > 3.0 * e_on, "{e_raw} m against {e_on} m");
 }
 
 /// Unwound band, rigid wings, no air: the robot falls at g from its release until the first
@@ -199,7 +196,7 @@ fn symmetric_robot_keeps_its_wings_mirrored() {
 
 /// ... and it should not yaw (the crank's angular momentum lies along x).
 #[test]
-#[ignore = "fails: 1.01 / 0.81 / 0.58 / 0.34 deg of yaw after 0.2 s at dt 5e-4 / 2.5e-4 / 1.25e-4 / 5e-5 s (0.5 deg of crank per step, halved with dt), 0.15 deg with 4 x 4 at 1.25e-5 s, converging to about 0.1 deg: the crank turns about x, so its rod swings sideways and the robot is not mirror-symmetric (issue 4 note)"]
+#[ignore = "fails: with the momentum restored, 0.098 / 0.100 / 0.106 deg of yaw after 0.2 s at the flight scenes' step / 5e-5 s and 0.2 deg / the fine solver (without it 0.99 deg at the flight step): the converged yaw, about 0.1 deg, is the robot's, which is not mirror-symmetric (the crank turns about x, so its rod swings sideways)"]
 fn symmetric_robot_does_not_yaw() {
     let r = still_air_release();
     let yaw = r
