@@ -3,7 +3,7 @@
 //! The flow of one run: a scene file is loaded and validated ([`scene`]), compiled into an
 //! immutable [`model::Model`] in SI units, built into a rapier [`world::World`], and stepped
 //! by [`sim::Simulation`] through the stages band -> aerodynamics -> springs -> rapier ->
-//! probes -> watch, with [`recording`] as the last stage. [`metrics`] reduces the samples;
+//! momentum (free flight) -> probes -> watch, with [`recording`] as the last stage. [`metrics`] reduces the samples;
 //! [`output`] writes them.
 
 /// The physics engine, chosen in one place. brb runs in double precision: see the README.

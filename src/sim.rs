@@ -7,6 +7,15 @@ use crate::rapier::prelude::*;
 use crate::world::World;
 use crate::{aero, band, flight, metrics};
 
+/// The free robot's mass, and the momentum and angular momentum about its centre of mass
+/// that the external forces have left it since release.
+#[derive(Debug, Clone, Copy)]
+struct Momentum {
+    mass: f64,
+    linear: Vector,
+    angular: Vector,
+}
+
 /// Why a run stopped early.
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
@@ -41,9 +50,8 @@ pub struct Simulation<'m> {
     pub end: Option<flight::FlightEnd>,
     /// What the divergence watch compares against, fixed at the start.
     watch: Watch,
-    /// In free flight with `sim.conserve_momentum`: the momentum and the angular momentum
-    /// about the centre of mass that the external forces leave the robot.
-    momentum: Option<(Vector, Vector)>,
+    /// In free flight with `sim.conserve_momentum`: what the external forces leave the robot.
+    momentum: Option<Momentum>,
 }
 
 impl<'m> Simulation<'m> {
@@ -88,9 +96,13 @@ impl<'m> Simulation<'m> {
             momentum: None,
         };
         if free && model.sim.conserve_momentum {
+            let mass = probe::mass(&sim.world);
             let (_, v) = probe::centre_of_mass_and_velocity(&sim.world);
-            let p = v * probe::mass(&sim.world);
-            sim.momentum = Some((p, probe::angular_momentum(&sim.world)));
+            sim.momentum = Some(Momentum {
+                mass,
+                linear: v * mass,
+                angular: probe::angular_momentum(&sim.world),
+            });
         }
         let s = sim.sample();
         sim.theta_a = s.theta_a;
@@ -126,10 +138,10 @@ impl<'m> Simulation<'m> {
         });
         // The external impulse rate on the whole robot: gravity and the air's wrenches, the
         // latter's moment taken about the centre of mass.
-        let external = self.momentum.map(|_| {
+        let external = self.momentum.map(|mom| {
             let bodies = &w.physics.bodies;
             let c = probe::centre_of_mass(w);
-            let weight = w.physics.gravity * probe::mass(w);
+            let weight = w.physics.gravity * mom.mass;
             loaded.iter().zip(self.aero.wrenches).fold(
                 (weight, Vector::ZERO),
                 |(f_sum, tau_sum), (h, (f, tau))| {
@@ -170,14 +182,13 @@ impl<'m> Simulation<'m> {
         w.physics.step();
         // Momentum: what the step should have left, restored by a rigid motion of the whole
         // robot (rapier's multibody drifts at first order in the step: tests/flight.rs).
-        if let (Some((p, l)), Some((f, tau))) = (&mut self.momentum, external) {
-            *p += f * dt;
-            *l += tau * dt;
-            let mass = probe::mass(w);
+        if let (Some(mom), Some((f, tau))) = (&mut self.momentum, external) {
+            mom.linear += f * dt;
+            mom.angular += tau * dt;
             let (c, v) = probe::centre_of_mass_and_velocity(w);
-            let dv = (*p - v * mass) / mass;
-            let dw = probe::inertia_about(w, c).inverse() * (*l - probe::angular_momentum(w));
-            w.add_rigid_velocity(dv, dw, c);
+            let dv = mom.linear / mom.mass - v;
+            let dl = mom.angular - probe::angular_momentum(w);
+            w.add_rigid_velocity(dv, probe::inertia_about(w, c).inverse() * dl, c);
         }
         self.t += dt;
         self.steps += 1;
