@@ -47,6 +47,10 @@ pub struct Point {
     pub normal_force_n: f64,
     /// About the robot's centre of mass, nose-up positive.
     pub pitch_nm: f64,
+    /// How far forward along the body axis the centre of mass would have to move for this
+    /// angle to be the trim (negative: aft), mm: the moment about a point d ahead is
+    /// M - d F_z.
+    pub trim_shift_mm: f64,
     pub flap_frequency_hz: f64,
     pub cycles: usize,
 }
@@ -185,13 +189,15 @@ pub fn point(m: &Model, run: &Run, aoa_deg: f64, settle: f64) -> Result<Point, C
         within.iter().map(|s| f(s)).sum::<f64>() / within.len().max(1) as f64
     };
     let (fx, fz) = (mean(&|s| s.aero_force[0]), mean(&|s| s.aero_force[2]));
+    let pitch_nm = mean(&|s| s.aero_pitch);
     let (sa, ca) = aoa_deg.to_radians().sin_cos();
     Ok(Point {
         aoa_deg,
         lift_n: fx * sa + fz * ca,
         thrust_n: fx * ca - fz * sa,
         normal_force_n: fz,
-        pitch_nm: mean(&|s| s.aero_pitch),
+        pitch_nm,
+        trim_shift_mm: pitch_nm / fz * 1e3,
         flap_frequency_hz: if cycles > 0 {
             cycles as f64 / (t1 - t0)
         } else {
@@ -234,16 +240,18 @@ pub fn reduce(m: &Model, speed: f64, com_x: f64, mass: f64, points: Vec<Point>) 
 }
 
 pub fn csv(t: &Tunnel) -> String {
-    let mut s =
-        String::from("aoa_deg,lift_n,thrust_n,normal_force_n,pitch_nm,flap_frequency_hz,cycles\n");
+    let mut s = String::from(
+        "aoa_deg,lift_n,thrust_n,normal_force_n,pitch_nm,trim_shift_mm,flap_frequency_hz,cycles\n",
+    );
     for p in &t.points {
         s += &format!(
-            "{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{}\n",
             p.aoa_deg,
             p.lift_n,
             p.thrust_n,
             p.normal_force_n,
             p.pitch_nm,
+            p.trim_shift_mm,
             p.flap_frequency_hz,
             p.cycles
         );
@@ -256,14 +264,15 @@ pub fn table(t: &Tunnel) -> String {
         "{} in a {:.2} m/s wind, clamped level; cycle means; centre of mass {:.1} mm behind the foremost point, weight {:.4} N\n",
         t.scene, t.speed_m_s, t.dc_mm, t.weight_n
     );
-    s += " aoa_deg   lift_n thrust_n  pitch_mnm  flap_hz  cycles   (pitch: nose-up +)\n";
+    s += " aoa_deg   lift_n thrust_n  pitch_mnm  trim_shift_mm  flap_hz  cycles   (pitch: nose-up +; shift: centre of mass forward)\n";
     for p in &t.points {
         s += &format!(
-            "{:8.2} {:8.4} {:8.4} {:10.3} {:8.2} {:7}\n",
+            "{:8.2} {:8.4} {:8.4} {:10.3} {:14.1} {:8.2} {:7}\n",
             p.aoa_deg,
             p.lift_n,
             p.thrust_n,
             p.pitch_nm * 1e3,
+            p.trim_shift_mm,
             p.flap_frequency_hz,
             p.cycles
         );

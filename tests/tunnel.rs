@@ -109,6 +109,7 @@ fn polar(aoa_deg: f64, pitch_nm: f64, normal_force_n: f64) -> Point {
         thrust_n: 0.0,
         normal_force_n,
         pitch_nm,
+        trim_shift_mm: pitch_nm / normal_force_n * 1e3,
         flap_frequency_hz: 8.0,
         cycles: 4,
     }
@@ -161,4 +162,52 @@ fn bad_ranges_are_refused() {
         };
         assert!(refused, "{spec} was accepted");
     }
+}
+
+/// The moment is taken about the robot's centre of mass: moved forward by the shift the
+/// tunnel reports for an angle (through the fuselage body's own centre of mass, which
+/// carries the rod, the posts and the band), the clamped robot trims at that angle.
+#[test]
+fn moving_the_centre_of_mass_by_the_trim_shift_trims_there() {
+    let scene = "scenes/flight-fixed.toml";
+    let opts = |sets: Vec<String>| TunnelOptions {
+        scene: PathBuf::from(scene),
+        sets,
+        speed: SPEED,
+        aoa_deg: (20.0, 30.0, 2),
+        duration: Some(0.6),
+        settle: 0.5,
+        ..Default::default()
+    };
+    let before = tunnel::run(&opts(vec![])).unwrap();
+    let p = &before.points[1];
+    assert!(
+        p.pitch_nm.abs() > 1e-4,
+        "already trimmed at 30 deg: {}",
+        p.pitch_nm
+    );
+    let m = model(scene, &[]);
+    let robot = brb::probe::mass(&brb::sim::Simulation::new(&m).unwrap().world);
+    let fuselage_body = m.fuselage.mass + m.fuselage.band_mass;
+    let moved = m.fuselage.com_behind_nose * 1e3 - p.trim_shift_mm * robot / fuselage_body;
+    let after = tunnel::run(&opts(vec![format!("fuselage.com_behind_nose_mm={moved}")])).unwrap();
+    let q = &after.points[1];
+    println!(
+        "30 deg: {:+.3} mN m with d_c {:.2} mm; shift {:.2} mm; {:+.5} mN m with d_c {:.2} mm",
+        p.pitch_nm * 1e3,
+        before.dc_mm,
+        p.trim_shift_mm,
+        q.pitch_nm * 1e3,
+        after.dc_mm
+    );
+    assert!((before.dc_mm - after.dc_mm - p.trim_shift_mm).abs() < 1e-6);
+    assert!(
+        (q.normal_force_n - p.normal_force_n).abs() < 1e-12,
+        "the air changed"
+    );
+    assert!(
+        q.pitch_nm.abs() < 1e-3 * p.pitch_nm.abs(),
+        "{} N m",
+        q.pitch_nm
+    );
 }
