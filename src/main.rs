@@ -17,6 +17,20 @@ struct Args {
     command: Command,
 }
 
+/// The runs of a command that runs a scene many times: how many at once, how long, with what.
+#[derive(clap::Args)]
+struct RunsArgs {
+    /// Runs in parallel (default: one per core).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Simulated time per run, s (overrides sim.duration_s).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Override a scene value in every run: `--set abdomen.m2_g=2.0`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+}
+
 /// Where a run's rerun recording goes.
 #[derive(clap::Args)]
 struct ViewArgs {
@@ -70,19 +84,13 @@ enum Command {
         view: ViewArgs,
     },
     /// The paper's clamped-bench analyses (Figs. theta, amended, moment): runs the bench
-    /// variants in parallel, writes tables, JSON, PNG plots and CSVs to DIR.
+    /// variants in parallel, writes tables, JSON, PNG plots and CSVs to DIR. Each variant's
+    /// own overrides come after `--set`.
     BenchStudy {
         #[arg(long, default_value = "out/bench-study")]
         out: PathBuf,
-        /// Simulated time per run, s (overrides sim.duration_s).
-        #[arg(long)]
-        duration: Option<f64>,
-        /// Override a scene value in every run (each variant's own overrides come after).
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        set: Vec<String>,
-        /// Runs in parallel (default: one per core).
-        #[arg(long)]
-        jobs: Option<usize>,
+        #[command(flatten)]
+        runs: RunsArgs,
         /// Folder with the bench scenes.
         #[arg(long, default_value = "scenes")]
         scenes: PathBuf,
@@ -101,20 +109,13 @@ enum Command {
         /// Seed of the random trials (default 0).
         #[arg(long)]
         seed: Option<u64>,
-        /// Runs in parallel (default: one per core).
-        #[arg(long)]
-        jobs: Option<usize>,
         /// Run only the K-th (1..=N) of N round-robin parts of the sweep.
         #[arg(long, value_name = "K/N")]
         shard: Option<String>,
         #[arg(long, default_value = "out/sweep")]
         out: PathBuf,
-        /// Simulated time per run, s (overrides sim.duration_s).
-        #[arg(long)]
-        duration: Option<f64>,
-        /// Override a scene value in every run.
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        set: Vec<String>,
+        #[command(flatten)]
+        runs: RunsArgs,
     },
     /// Joins the shards of a sweep (their CSVs) into one CSV ordered by run.
     Merge {
@@ -133,14 +134,8 @@ enum Command {
         /// Print the comparison as JSON instead of the table.
         #[arg(long)]
         json: bool,
-        /// Runs in parallel (default: one per core).
-        #[arg(long)]
-        jobs: Option<usize>,
-        /// Simulated time per run, s (overrides sim.duration_s).
-        #[arg(long)]
-        duration: Option<f64>,
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        set: Vec<String>,
+        #[command(flatten)]
+        runs: RunsArgs,
         #[command(flatten)]
         view: ViewArgs,
     },
@@ -187,14 +182,8 @@ enum Command {
         out: Option<PathBuf>,
         #[arg(long)]
         json: bool,
-        /// Runs in parallel (default: one per core).
-        #[arg(long)]
-        jobs: Option<usize>,
-        /// Simulated time per angle, s (overrides sim.duration_s).
-        #[arg(long)]
-        duration: Option<f64>,
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        set: Vec<String>,
+        #[command(flatten)]
+        runs: RunsArgs,
     },
     /// Read motion-capture trials and print their flight metrics (no simulation).
     Mocap {
@@ -262,20 +251,13 @@ fn execute(command: Command) -> Result<(), CliError> {
             }
             Ok(())
         }
-        Command::BenchStudy {
-            out,
-            duration,
-            set,
-            jobs,
-            scenes,
-        } => {
-            cli::check_jobs(jobs)?;
+        Command::BenchStudy { out, runs, scenes } => {
             let opts = brb::study::StudyOptions {
                 out: out.clone(),
                 scenes,
-                duration,
-                sets: set,
-                jobs,
+                duration: runs.duration,
+                sets: runs.set,
+                jobs: runs.jobs,
                 ..Default::default()
             };
             let report = brb::study::run(&opts)?;
@@ -289,11 +271,9 @@ fn execute(command: Command) -> Result<(), CliError> {
             vary,
             trials,
             seed,
-            jobs,
             shard,
             out,
-            duration,
-            set,
+            runs,
         } => {
             let opts = brb::sweep::SweepOptions {
                 scene,
@@ -304,11 +284,11 @@ fn execute(command: Command) -> Result<(), CliError> {
                     .collect::<Result<_, _>>()?,
                 trials,
                 seed,
-                jobs,
+                jobs: runs.jobs,
                 shard: shard.as_deref().map(brb::sweep::Shard::parse).transpose()?,
                 out,
-                duration,
-                sets: set,
+                duration: runs.duration,
+                sets: runs.set,
                 progress: true,
             };
             let report = brb::sweep::run(&opts)?;
@@ -331,17 +311,15 @@ fn execute(command: Command) -> Result<(), CliError> {
             scenes,
             out,
             json,
-            jobs,
-            duration,
-            set,
+            runs,
             view,
         } => {
             let opts = brb::compare::CompareOptions {
                 scenes,
                 out: out.clone(),
-                sets: set,
-                duration,
-                jobs,
+                sets: runs.set,
+                duration: runs.duration,
+                jobs: runs.jobs,
                 view: view.into(),
             };
             let (comparison, _) = brb::compare::run(&opts)?;
@@ -384,18 +362,16 @@ fn execute(command: Command) -> Result<(), CliError> {
             settle,
             out,
             json,
-            jobs,
-            duration,
-            set,
+            runs,
         } => {
             let opts = brb::tunnel::TunnelOptions {
                 scene,
-                sets: set,
+                sets: runs.set,
                 speed,
                 aoa_deg: brb::tunnel::parse_angles(&aoa)?,
-                duration,
+                duration: runs.duration,
                 settle,
-                jobs,
+                jobs: runs.jobs,
                 out: out.clone(),
             };
             let t = brb::tunnel::run(&opts)?;

@@ -381,6 +381,7 @@ pub struct RunRecord {
 
 /// Runs the study and writes its files; returns the report.
 pub fn run(opts: &StudyOptions) -> Result<StudyReport, CliError> {
+    cli::check_jobs(opts.jobs)?;
     let variants = variants(opts);
     // Every scene is loaded before anything runs, so bad input writes nothing.
     let models = variants
