@@ -199,6 +199,11 @@ impl Trajectory {
     pub fn flap_frequency_curve(&self, window: f64, step: f64) -> Vec<(f64, f64)> {
         flap_frequency_curve(&self.track(&self.pitch()), window, step)
     }
+
+    /// The pitch oscillation over the flight (see [`pitch_osc_curve`]).
+    pub fn pitch_osc_curve(&self, window: f64, step: f64) -> Vec<(f64, f64)> {
+        pitch_osc_curve(&self.track(&self.pitch()), window, step)
+    }
 }
 
 /// The band of pitch (degrees) that the wing beats drive: 4-20 Hz, a 2nd-order Butterworth
@@ -220,9 +225,26 @@ fn beats(track: &Track, band: &[f64], from: f64, to: f64) -> f64 {
     crate::signal::zero_crossing_frequency(&track.t[a..=b], &band[a..=b])
 }
 
-/// The flapping frequency in sliding windows of `window` seconds every `step` seconds:
-/// (window centre, Hz). Windows lie wholly inside the flight.
-pub fn flap_frequency_curve(track: &Track, window: f64, step: f64) -> Vec<(f64, f64)> {
+/// The curves over the flight (`brb validate`, and the plots of `compare` and `validate`):
+/// windows of this many seconds ...
+pub const CURVE_WINDOW_S: f64 = 0.5;
+/// ... every this many.
+pub const CURVE_STEP_S: f64 = 0.1;
+
+/// The root mean square of `values`.
+fn rms(values: &[f64]) -> f64 {
+    (values.iter().map(|v| v * v).sum::<f64>() / values.len().max(1) as f64).sqrt()
+}
+
+/// Sliding windows of `window` seconds every `step` seconds over the flight, each measured on
+/// the pitch band by `measure(band, from, to)`: (window centre, value). Windows lie wholly
+/// inside the flight; the band is filtered over the whole flight, as for the metrics.
+fn windowed(
+    track: &Track,
+    window: f64,
+    step: f64,
+    measure: impl Fn(&[f64], f64, f64) -> f64,
+) -> Vec<(f64, f64)> {
     let n = track.t.len();
     if n < 2 || track.t[n - 1] - track.t[0] < window {
         return Vec::new();
@@ -233,12 +255,27 @@ pub fn flap_frequency_curve(track: &Track, window: f64, step: f64) -> Vec<(f64, 
     (0..count)
         .map(|i| {
             let from = t0 + i as f64 * step;
-            (
-                from + 0.5 * window,
-                beats(track, &band, from, from + window),
-            )
+            (from + 0.5 * window, measure(&band, from, from + window))
         })
         .collect()
+}
+
+/// The flapping frequency in sliding windows: (window centre, Hz).
+pub fn flap_frequency_curve(track: &Track, window: f64, step: f64) -> Vec<(f64, f64)> {
+    windowed(track, window, step, |band, from, to| {
+        beats(track, band, from, to)
+    })
+}
+
+/// The RMS of the pitch band in sliding windows: (window centre, deg). The whole flight's
+/// `pitch_osc_rms_deg` mixes the wing beats' oscillation with any tumble; window by window
+/// the two are apart.
+pub fn pitch_osc_curve(track: &Track, window: f64, step: f64) -> Vec<(f64, f64)> {
+    windowed(track, window, step, |band, from, to| {
+        let a = track.t.partition_point(|t| *t < from);
+        let b = track.t.partition_point(|t| *t < to);
+        rms(&band[a..b])
+    })
 }
 
 /// Flight metrics: the same for a simulation and a motion-capture trial.
@@ -286,7 +323,6 @@ impl FlightMetrics {
         let dz = track.pos[n - 1][2] - track.pos[0][2];
         let pitch_deg: Vec<f64> = track.pitch.iter().map(|p| p.to_degrees()).collect();
         let band = pitch_band(track);
-        let rms = (band.iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt();
         let swing = track
             .t
             .iter()
@@ -300,7 +336,7 @@ impl FlightMetrics {
             mean_forward_speed_mps: dx / airborne,
             sink_rate_mps: -dz / airborne,
             pitch_mean_deg: pitch_deg.iter().sum::<f64>() / n as f64,
-            pitch_osc_rms_deg: rms,
+            pitch_osc_rms_deg: rms(&band),
             nose_down_swing_deg: swing,
             flap_frequency_early_hz: beats(track, &band, t0, t0 + airborne / 3.0),
             flap_frequency_late_hz: beats(track, &band, t1 - airborne / 3.0, t1),

@@ -10,7 +10,8 @@ use crate::world::Builder;
 pub const ROD_SIDE: f64 = 3e-3;
 
 /// The fuselage body's own centre of mass in the robot frame: `fuselage.com_behind_nose_mm`
-/// behind the nose (fitted so the whole robot's centre of mass lies at Table III's d_c).
+/// behind the nose (fitted so the whole robot's centre of mass lies at Table III's d_c) and
+/// `fuselage.com_height_mm` above D (estimated: the rod's level).
 ///
 /// The rapier body's origin sits there, not at the robot frame's origin: rapier 0.36 moves a
 /// free multibody root's origin with the velocity it treats as its centre of mass's, so an
@@ -18,7 +19,7 @@ pub const ROD_SIDE: f64 = 3e-3;
 /// the release pitch rate) and breaks free fall and momentum (tests/flight.rs).
 pub fn centre(m: &Model) -> Vector {
     let f = &m.fuselage;
-    Vector::new(f.nose_x - f.com_behind_nose, 0.0, -m.crank.d2)
+    Vector::new(f.nose_x - f.com_behind_nose, 0.0, f.com_height)
 }
 
 /// The fuselage's mass properties about its own centre of mass: the rod's parts and the

@@ -207,6 +207,14 @@ enum Command {
         /// with the angle comes from (and DIR/tunnel-strips.csv).
         #[arg(long)]
         strips: bool,
+        /// Where the robot's centre of mass would have to be to trim at this angle of
+        /// attack, deg (inside --aoa): for each height it is moved up by, how far forward,
+        /// and the stiffness that trim has.
+        #[arg(long, allow_hyphen_values = true)]
+        trim_at: Option<f64>,
+        /// The heights of --trim-at, mm above the centre of mass: FIRST:LAST:N.
+        #[arg(long, default_value = "-40:40:9", allow_hyphen_values = true)]
+        heights_mm: String,
         #[command(flatten)]
         runs: RunsArgs,
     },
@@ -393,18 +401,22 @@ fn execute(command: Command) -> Result<(), CliError> {
             out,
             json,
             strips,
+            trim_at,
+            heights_mm,
             runs,
         } => {
             let opts = brb::tunnel::TunnelOptions {
                 scene,
                 sets: runs.set,
                 speed,
-                aoa_deg: brb::tunnel::parse_angles(&aoa)?,
+                aoa_deg: brb::tunnel::parse_spaced("--aoa", &aoa)?,
                 duration: runs.duration,
                 settle,
                 jobs: runs.jobs,
                 out: out.clone(),
                 strips,
+                trim_at,
+                heights_mm: brb::tunnel::parse_spaced("--heights-mm", &heights_mm)?,
             };
             let t = brb::tunnel::run(&opts)?;
             let out = out.unwrap_or_default();

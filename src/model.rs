@@ -222,8 +222,10 @@ pub struct FuselageModel {
     pub rod_length: f64,
     /// Table III's d_c: centre of mass behind the nose.
     pub dc: f64,
-    /// The fuselage body's own centre of mass behind the nose, and its mass with the band's.
+    /// The fuselage body's own centre of mass behind the nose and above D, and its mass with
+    /// the band's.
     pub com_behind_nose: f64,
+    pub com_height: f64,
     pub band_mass: f64,
     pub band_length: f64,
 }
@@ -364,6 +366,7 @@ impl Model {
             rod_length: s.fuselage.rod_length_mm * MM,
             dc: s.fuselage.dc_mm * MM,
             com_behind_nose: s.fuselage.com_behind_nose_mm * MM,
+            com_height: s.fuselage.com_height_mm * MM,
             band_mass,
             band_length: s.fuselage.band_length_mm * MM,
         };

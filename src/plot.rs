@@ -5,6 +5,7 @@
 //! [`crate::output::write_atomic`]. Text uses DejaVu Sans, embedded (`assets/fonts/`, its
 //! licence beside it), so no system font is needed.
 
+use crate::flight::{Trajectory, CURVE_STEP_S, CURVE_WINDOW_S};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -368,22 +369,21 @@ fn draw<DB: DrawingBackend>(chart: &Chart, area: &DrawingArea<DB, Shift>) -> Res
 pub fn write_flight_plots(
     dir: &Path,
     prefix: &str,
-    flights: &[(&str, &crate::flight::Trajectory)],
+    flights: &[(&str, &Trajectory)],
 ) -> Result<Vec<String>, PlotError> {
-    let rel = |f: &crate::flight::Trajectory, c: usize| -> Vec<f64> {
+    let rel = |f: &Trajectory, c: usize| -> Vec<f64> {
         let p0 = f
             .pos
             .first()
             .map_or(0.0, |p| if c < 2 { p[c] } else { 0.0 });
         f.pos.iter().map(|p| p[c] - p0).collect()
     };
-    let time_chart =
-        |title: &str, unit: &str, value: &dyn Fn(&crate::flight::Trajectory) -> Vec<f64>| {
-            flights.iter().fold(
-                Chart::new(title, "t since release (s)", unit),
-                |c, (name, f)| c.with(Series::from_xy(*name, &f.t, &value(f))),
-            )
-        };
+    let time_chart = |title: &str, unit: &str, value: &dyn Fn(&Trajectory) -> Vec<f64>| {
+        flights.iter().fold(
+            Chart::new(title, "t since release (s)", unit),
+            |c, (name, f)| c.with(Series::from_xy(*name, &f.t, &value(f))),
+        )
+    };
     let axes = ["x", "y", "z"];
     let mut files = Vec::new();
     let mut write = |name: &str, charts: &[Chart], columns: usize, size: (u32, u32)| {
@@ -439,6 +439,30 @@ pub fn write_flight_plots(
         })
         .collect();
     write("trajectory", &trajectory, 3, (1800, 650))?;
+    for (name, title, unit, curve) in [
+        (
+            "flap-frequency",
+            "flapping frequency (pitch 4-20 Hz zero crossings)",
+            "f (Hz)",
+            Trajectory::flap_frequency_curve as fn(&Trajectory, f64, f64) -> Vec<(f64, f64)>,
+        ),
+        (
+            "pitch-oscillation",
+            "pitch oscillation (RMS of pitch 4-20 Hz)",
+            "pitch (deg)",
+            Trajectory::pitch_osc_curve,
+        ),
+    ] {
+        let chart = flights.iter().fold(
+            Chart::new(
+                format!("{title}, {CURVE_WINDOW_S} s windows every {CURVE_STEP_S} s"),
+                "t since release (s), window centre",
+                unit,
+            ),
+            |c, (label, f)| c.with(Series::new(*label, curve(f, CURVE_WINDOW_S, CURVE_STEP_S))),
+        );
+        write(name, &[chart], 1, (1400, 600))?;
+    }
     Ok(files)
 }
 

@@ -250,6 +250,8 @@ pub struct Fuselage {
     /// Centre of mass of the fuselage body (rod, posts, hooks, markers and the band's mass)
     /// behind the nose.
     pub com_behind_nose_mm: f64,
+    /// Height of the fuselage body's centre of mass above the slider's rest point D (body z).
+    pub com_height_mm: f64,
     /// Length of the band between its hooks (its mass is spread along it, for the inertia).
     pub band_length_mm: f64,
 }
@@ -1092,6 +1094,7 @@ fn aero(s: &LoadedScene) -> Result<(), SceneError> {
         "fuselage.com_behind_nose_mm",
         s.scene.fuselage.com_behind_nose_mm,
     )?;
+    finite(s, "fuselage.com_height_mm", s.scene.fuselage.com_height_mm)?;
     let band_length = s.scene.fuselage.band_length_mm;
     finite(s, "fuselage.band_length_mm", band_length)?;
     if band_length <= 0.0 {

@@ -35,6 +35,10 @@ pub struct TunnelOptions {
     pub out: Option<PathBuf>,
     /// Also break the loads down by spanwise strip.
     pub strips: bool,
+    /// Where the centre of mass would have to be to trim at this angle of attack, deg, for
+    /// each of `heights_mm` (first, last, how many) it is moved up by.
+    pub trim_at: Option<f64>,
+    pub heights_mm: (f64, f64, usize),
 }
 
 /// The cycle means at one angle of attack (world frame = body frame: the robot is clamped
@@ -46,8 +50,9 @@ pub struct Point {
     pub lift_n: f64,
     /// Along the path, forward: the wings' thrust less their drag.
     pub thrust_n: f64,
-    /// Along the body's z axis.
+    /// Along the body's z and x axes.
     pub normal_force_n: f64,
+    pub forward_force_n: f64,
     /// About the robot's centre of mass, nose-up positive.
     pub pitch_nm: f64,
     /// How far forward along the body axis the centre of mass would have to move for this
@@ -81,10 +86,36 @@ pub struct Tunnel {
     pub static_margin_cbar: f64,
     /// The neutral point behind the foremost point, mm.
     pub neutral_point_mm: f64,
+    /// Every angle where the mean moment crosses zero, from the lowest.
+    pub trims: Vec<Trim>,
+    /// With `--trim-at`: where the centre of mass would have to be to trim at that angle.
+    pub centre_of_mass_for_trim: Vec<CentreForTrim>,
     /// With `--strips`: each strip's share (both wings) of each point's loads, angle by angle.
     pub strips: Vec<StripShare>,
     /// Files written, relative to the output folder (none without `--out`).
     pub files: Vec<String>,
+}
+
+/// An angle of attack where the mean moment crosses zero (linear interpolation).
+#[derive(Debug, Clone, Serialize)]
+pub struct Trim {
+    pub aoa_deg: f64,
+    /// d(pitch moment)/d(angle of attack) between the points either side, N m/rad.
+    pub pitch_stiffness_nm_per_rad: f64,
+    /// A nose-up disturbance brings a nose-down moment: the stiffness is negative.
+    pub stable: bool,
+    /// The lift there, N: with the weight, whether the robot could glide at this speed.
+    pub lift_n: f64,
+}
+
+/// One row of `--trim-at`: the robot's centre of mass moved up by `up_mm` and forward by
+/// `forward_mm` (both in the body frame) trims it at `aoa_deg`, with that stiffness.
+#[derive(Debug, Clone, Serialize)]
+pub struct CentreForTrim {
+    pub aoa_deg: f64,
+    pub up_mm: f64,
+    pub forward_mm: f64,
+    pub pitch_stiffness_nm_per_rad: f64,
 }
 
 /// One spanwise strip's share, both wings summed, of the cycle means at one angle of attack:
@@ -104,9 +135,9 @@ pub struct StripShare {
     pub pitch_nm: f64,
 }
 
-/// `FIRST:LAST:N` in degrees.
-pub fn parse_angles(spec: &str) -> Result<(f64, f64, usize), CliError> {
-    let bad = || CliError::Usage(format!("--aoa {spec}: expected FIRST:LAST:N in degrees"));
+/// `FIRST:LAST:N` given to the option `flag` (`--aoa` in degrees, `--heights-mm`).
+pub fn parse_spaced(flag: &str, spec: &str) -> Result<(f64, f64, usize), CliError> {
+    let bad = || CliError::Usage(format!("{flag} {spec}: expected FIRST:LAST:N"));
     let parts: Vec<&str> = spec.split(':').map(str::trim).collect();
     let [lo, hi, n] = parts[..] else {
         return Err(bad());
@@ -120,14 +151,34 @@ pub fn parse_angles(spec: &str) -> Result<(f64, f64, usize), CliError> {
     Ok((angle(lo)?, angle(hi)?, n.parse().map_err(|_| bad())?))
 }
 
-/// Runs the scene clamped at each angle of attack (in parallel) and reduces the runs.
-pub fn run(opts: &TunnelOptions) -> Result<Tunnel, CliError> {
-    let (lo, hi, n) = opts.aoa_deg;
+/// `n` values evenly spaced from `lo` to `hi`, for the option named `flag`.
+fn spaced(flag: &str, (lo, hi, n): (f64, f64, usize)) -> Result<Vec<f64>, CliError> {
     if n < 2 || !(lo.is_finite() && hi.is_finite()) || hi <= lo {
         return Err(CliError::Usage(format!(
-            "--aoa {lo}:{hi}:{n}: needs a first angle below the last and at least 2 points"
+            "{flag} {lo}:{hi}:{n}: needs a first value below the last and at least 2 points"
         )));
     }
+    Ok((0..n)
+        .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+        .collect())
+}
+
+/// Runs the scene clamped at each angle of attack (in parallel) and reduces the runs.
+pub fn run(opts: &TunnelOptions) -> Result<Tunnel, CliError> {
+    let angles = spaced("--aoa", opts.aoa_deg)?;
+    let heights = match opts.trim_at {
+        None => Vec::new(),
+        Some(a) => {
+            let (lo, hi, _) = opts.aoa_deg;
+            // Points either side of it give the stiffness.
+            if !(a > lo && a < hi) {
+                return Err(CliError::Usage(format!(
+                    "--trim-at {a}: must lie inside the angles of --aoa, between {lo} and {hi} deg"
+                )));
+            }
+            spaced("--heights-mm", opts.heights_mm)?
+        }
+    };
     if !(opts.speed.is_finite() && opts.speed >= 0.0) {
         return Err(CliError::Usage(format!(
             "--speed {}: must be a speed of 0 m/s or more",
@@ -141,9 +192,6 @@ pub fn run(opts: &TunnelOptions) -> Result<Tunnel, CliError> {
         )));
     }
     cli::check_jobs(opts.jobs)?;
-    let angles: Vec<f64> = (0..n)
-        .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
-        .collect();
     // Every model is compiled before any runs, so bad input writes nothing.
     let models = angles
         .iter()
@@ -190,6 +238,9 @@ pub fn run(opts: &TunnelOptions) -> Result<Tunnel, CliError> {
     let com = crate::probe::centre_of_mass(&first.world);
     let mass = crate::probe::mass(&first.world);
     let mut tunnel = reduce(m, opts.speed, com.x, mass, runs);
+    if let Some(a) = opts.trim_at {
+        tunnel.centre_of_mass_for_trim = centre_for_trim(&tunnel.points, a, &heights)?;
+    }
     tunnel.strips = shares.concat();
     if let Some(dir) = &opts.out {
         std::fs::create_dir_all(dir)
@@ -259,6 +310,7 @@ pub fn point(run: &Run, aoa_deg: f64, window: (f64, f64, usize)) -> Point {
         lift_n: fx * sa + fz * ca,
         thrust_n: fx * ca - fz * sa,
         normal_force_n: fz,
+        forward_force_n: fx,
         pitch_nm,
         trim_shift_mm: pitch_nm / fz * 1e3,
         flap_frequency_hz: if cycles > 0 {
@@ -336,22 +388,100 @@ fn strip_shares(
         .collect()
 }
 
+/// The nose-up moment about a point `up` above and `forward` ahead of the centre of mass
+/// (body frame): M + up F_x - forward F_z. `trim_shift_mm` is its root with `up` = 0.
+fn moment_about(p: &Point, up: f64, forward: f64) -> f64 {
+    p.pitch_nm + up * p.forward_force_n - forward * p.normal_force_n
+}
+
+/// The point's loads at `aoa` (deg), linearly interpolated between the points either side.
+fn interpolated(points: &[Point], aoa: f64) -> Point {
+    let j = points
+        .iter()
+        .position(|p| p.aoa_deg >= aoa)
+        .expect("the angle lies inside the points")
+        .max(1);
+    let (a, b) = (&points[j - 1], &points[j]);
+    let t = (aoa - a.aoa_deg) / (b.aoa_deg - a.aoa_deg);
+    let lerp = |f: fn(&Point) -> f64| f(a) + t * (f(b) - f(a));
+    Point {
+        aoa_deg: aoa,
+        lift_n: lerp(|p| p.lift_n),
+        thrust_n: lerp(|p| p.thrust_n),
+        normal_force_n: lerp(|p| p.normal_force_n),
+        forward_force_n: lerp(|p| p.forward_force_n),
+        pitch_nm: lerp(|p| p.pitch_nm),
+        trim_shift_mm: f64::NAN,
+        flap_frequency_hz: lerp(|p| p.flap_frequency_hz),
+        cycles: 0,
+    }
+}
+
+/// Where the centre of mass would have to be to trim at `aoa`: for each height it is moved
+/// up by, the forward move that zeroes the moment there, and the stiffness that trim has,
+/// from the points either side of `aoa` (its neighbours if it is one of them). The air does
+/// not change: the robot is clamped, so its mass distribution does not move the wings.
+fn centre_for_trim(
+    points: &[Point],
+    aoa: f64,
+    heights_mm: &[f64],
+) -> Result<Vec<CentreForTrim>, CliError> {
+    let at = interpolated(points, aoa);
+    if at.normal_force_n.abs() < 1e-9 {
+        return Err(CliError::Run(format!(
+            "--trim-at {aoa}: the normal force there is zero, so no move along the body trims it"
+        )));
+    }
+    let below = points.iter().rfind(|p| p.aoa_deg < aoa).expect("inside");
+    let above = points.iter().find(|p| p.aoa_deg > aoa).expect("inside");
+    let span = (above.aoa_deg - below.aoa_deg).to_radians();
+    Ok(heights_mm
+        .iter()
+        .map(|&up_mm| {
+            let up = up_mm * 1e-3;
+            let forward = moment_about(&at, up, 0.0) / at.normal_force_n;
+            CentreForTrim {
+                aoa_deg: aoa,
+                up_mm,
+                forward_mm: forward * 1e3,
+                pitch_stiffness_nm_per_rad: (moment_about(above, up, forward)
+                    - moment_about(below, up, forward))
+                    / span,
+            }
+        })
+        .collect())
+}
+
 /// Trim and static margin from the points (ordered by angle). The neutral point lies where
 /// the moment, transferred along the body's x axis, stops changing with the angle:
 /// M_P = M - d F_z for a point d ahead of the centre of mass, so d = dM/dF_z.
 pub fn reduce(m: &Model, speed: f64, com_x: f64, mass: f64, points: Vec<Point>) -> Tunnel {
-    let crossing = points
-        .windows(2)
-        .position(|w| (w[0].pitch_nm <= 0.0) != (w[1].pitch_nm <= 0.0));
-    let (i, j) = match crossing {
-        Some(k) => (k, k + 1),
+    let stiffness =
+        |a: &Point, b: &Point| (b.pitch_nm - a.pitch_nm) / (b.aoa_deg - a.aoa_deg).to_radians();
+    let crossings: Vec<usize> = (0..points.len() - 1)
+        .filter(|&k| (points[k].pitch_nm <= 0.0) != (points[k + 1].pitch_nm <= 0.0))
+        .collect();
+    let trims: Vec<Trim> = crossings
+        .iter()
+        .map(|&k| {
+            let (a, b) = (&points[k], &points[k + 1]);
+            let t = a.pitch_nm / (a.pitch_nm - b.pitch_nm);
+            let k = stiffness(a, b);
+            Trim {
+                aoa_deg: a.aoa_deg + t * (b.aoa_deg - a.aoa_deg),
+                pitch_stiffness_nm_per_rad: k,
+                stable: k < 0.0,
+                lift_n: a.lift_n + t * (b.lift_n - a.lift_n),
+            }
+        })
+        .collect();
+    // The margin at the first trim, or over the whole range without one.
+    let (i, j) = match crossings.first() {
+        Some(&k) => (k, k + 1),
         None => (0, points.len() - 1),
     };
     let (a, b) = (&points[i], &points[j]);
-    let trim_aoa_deg = crossing
-        .map(|_| a.aoa_deg + (b.aoa_deg - a.aoa_deg) * a.pitch_nm / (a.pitch_nm - b.pitch_nm));
-    let dm = b.pitch_nm - a.pitch_nm;
-    let ahead = dm / (b.normal_force_n - a.normal_force_n);
+    let ahead = (b.pitch_nm - a.pitch_nm) / (b.normal_force_n - a.normal_force_n);
     let margin = -ahead;
     let nose = m.fuselage.nose_x;
     Tunnel {
@@ -359,13 +489,15 @@ pub fn reduce(m: &Model, speed: f64, com_x: f64, mass: f64, points: Vec<Point>) 
         speed_m_s: speed,
         dc_mm: (nose - com_x) * 1e3,
         weight_n: mass * m.sim.gravity,
-        trim_aoa_deg,
+        trim_aoa_deg: trims.first().map(|t| t.aoa_deg),
         slope_aoa_deg: [a.aoa_deg, b.aoa_deg],
-        pitch_stiffness_nm_per_rad: dm / (b.aoa_deg - a.aoa_deg).to_radians(),
+        pitch_stiffness_nm_per_rad: stiffness(a, b),
         static_margin_mm: margin * 1e3,
         static_margin_cbar: margin / m.wing.cbar,
         neutral_point_mm: (nose - (com_x - margin)) * 1e3,
         points,
+        trims,
+        centre_of_mass_for_trim: Vec::new(),
         strips: Vec::new(),
         files: Vec::new(),
     }
@@ -424,6 +556,34 @@ pub fn table(t: &Tunnel) -> String {
         t.static_margin_mm,
         t.static_margin_cbar
     );
+    if t.trims.len() > 1 {
+        s += "every trim in the range:";
+        for trim in &t.trims {
+            s += &format!(
+                " {:.1} deg ({}, {:+.2} mN m/rad, lift {:.4} N);",
+                trim.aoa_deg,
+                if trim.stable { "stable" } else { "unstable" },
+                trim.pitch_stiffness_nm_per_rad * 1e3,
+                trim.lift_n
+            );
+        }
+        s.pop();
+        s += "\n";
+    }
+    if let Some(first) = t.centre_of_mass_for_trim.first() {
+        s += &format!(
+            "where the centre of mass trims the robot at {:.1} deg (moved up, and forward; the stiffness of that trim)\n   up_mm  forward_mm  stiffness_mnm_per_rad\n",
+            first.aoa_deg
+        );
+        for c in &t.centre_of_mass_for_trim {
+            s += &format!(
+                "{:8.1} {:11.1} {:22.2}\n",
+                c.up_mm,
+                c.forward_mm,
+                c.pitch_stiffness_nm_per_rad * 1e3
+            );
+        }
+    }
     if !t.strips.is_empty() {
         s += &strips_table(t);
     }

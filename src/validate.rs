@@ -3,17 +3,11 @@
 
 use crate::cli::{self, CliError};
 use crate::compare::Comparison;
-use crate::flight::{FlightMetrics, Trajectory};
+use crate::flight::{FlightMetrics, Trajectory, CURVE_STEP_S, CURVE_WINDOW_S};
 use crate::mocap::{Correction, Trial, TrialInfo};
 use crate::output;
-use crate::plot::{Chart, Series};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
-
-/// The flapping-frequency curve: windows of this many seconds ...
-pub const CURVE_WINDOW_S: f64 = 0.5;
-/// ... every this many.
-pub const CURVE_STEP_S: f64 = 0.1;
 
 #[derive(Debug, Clone, Default)]
 pub struct ValidateOptions {
@@ -49,10 +43,11 @@ impl Row {
     }
 }
 
-/// The flapping frequency of both over the flight, at common window centres.
+/// One windowed quantity of both over the flight (the flapping frequency in Hz, the pitch
+/// oscillation in deg), at common window centres.
 #[derive(Debug, Clone, Serialize)]
 pub struct Curve {
-    /// (window centre s since release, sim Hz, trial Hz)
+    /// (window centre s since release, sim, trial)
     pub points: Vec<(f64, f64, f64)>,
     /// Largest and RMS deviation of sim from trial, percent of the trial's.
     pub max_deviation_pct: f64,
@@ -60,10 +55,15 @@ pub struct Curve {
 }
 
 impl Curve {
-    fn of(sim: &Trajectory, trial: &Trajectory) -> Self {
+    /// Both flights' curves start at release and step alike, so window i is window i.
+    fn of(
+        sim: &Trajectory,
+        trial: &Trajectory,
+        curve: fn(&Trajectory, f64, f64) -> Vec<(f64, f64)>,
+    ) -> Self {
         let (a, b) = (
-            sim.flap_frequency_curve(CURVE_WINDOW_S, CURVE_STEP_S),
-            trial.flap_frequency_curve(CURVE_WINDOW_S, CURVE_STEP_S),
+            curve(sim, CURVE_WINDOW_S, CURVE_STEP_S),
+            curve(trial, CURVE_WINDOW_S, CURVE_STEP_S),
         );
         let points: Vec<(f64, f64, f64)> = a.iter().zip(&b).map(|(a, b)| (b.0, a.1, b.1)).collect();
         let dev: Vec<f64> = points
@@ -94,6 +94,9 @@ pub struct Validation {
     pub sim_end: Option<String>,
     pub rows: Vec<Row>,
     pub flap_frequency_curve: Curve,
+    /// The RMS of the pitch band (4-20 Hz) window by window: the wing beats' oscillation,
+    /// apart from a tumble.
+    pub pitch_osc_curve: Curve,
     /// Files written, relative to the output folder.
     pub files: Vec<String>,
 }
@@ -161,7 +164,8 @@ pub fn compare(
         trial: trial.info.clone(),
         sim_end,
         rows,
-        flap_frequency_curve: Curve::of(sim, measured),
+        flap_frequency_curve: Curve::of(sim, measured, Trajectory::flap_frequency_curve),
+        pitch_osc_curve: Curve::of(sim, measured, Trajectory::pitch_osc_curve),
         files: Vec::new(),
     }
 }
@@ -180,25 +184,6 @@ fn write_outputs(
     let flights = [("simulation", sim), ("trial", measured)];
     let mut files = crate::plot::write_flight_plots(dir, &prefix, &flights)
         .map_err(|e| CliError::Run(e.to_string()))?;
-    let c = &v.flap_frequency_curve;
-    let chart = Chart::new(
-        format!("flapping frequency ({CURVE_WINDOW_S} s windows, pitch 4-20 Hz zero crossings)"),
-        "t since release (s)",
-        "f (Hz)",
-    )
-    .with(Series::new(
-        "simulation",
-        c.points.iter().map(|p| (p.0, p.1)).collect(),
-    ))
-    .with(Series::new(
-        "trial",
-        c.points.iter().map(|p| (p.0, p.2)).collect(),
-    ));
-    let name = format!("{prefix}-flap-frequency.png");
-    chart
-        .write_png(&dir.join(&name), (1400, 600))
-        .map_err(|e| write_err(&dir.join(&name), e))?;
-    files.push(name);
     files.push(format!("{prefix}.csv"));
     files.push(format!("{prefix}.json"));
     v.files.extend(files);
@@ -250,13 +235,17 @@ pub fn table(v: &Validation) -> String {
             r.metric, r.sim, r.trial, r.difference, r.difference_pct
         ));
     }
-    let c = &v.flap_frequency_curve;
-    s.push_str(&format!(
-        "flapping-frequency curve: {} windows in common, deviation max {:.1} %, RMS {:.1} %\n",
-        c.points.len(),
-        c.max_deviation_pct,
-        c.rms_deviation_pct
-    ));
+    for (name, c) in [
+        ("flapping-frequency", &v.flap_frequency_curve),
+        ("pitch-oscillation", &v.pitch_osc_curve),
+    ] {
+        s.push_str(&format!(
+            "{name} curve: {} windows in common, deviation max {:.1} %, RMS {:.1} %\n",
+            c.points.len(),
+            c.max_deviation_pct,
+            c.rms_deviation_pct
+        ));
+    }
     s
 }
 

@@ -72,6 +72,8 @@ fn one_job_and_two_jobs_write_the_same_bytes() {
         "comparison-velocity.png",
         "comparison-attitude.png",
         "comparison-trajectory.png",
+        "comparison-flap-frequency.png",
+        "comparison-pitch-oscillation.png",
         "flight-none.csv",
         "flight-fixed.csv",
         "flight-undulating.csv",

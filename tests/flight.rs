@@ -272,6 +272,59 @@ fn flight_metrics_of_a_synthetic_glide() {
     }
 }
 
+/// The windowed curves of a track whose wing-beat oscillation doubles halfway, from 8 Hz to
+/// 6 Hz: each window sees its own half, the whole-flight RMS mixes them.
+#[test]
+fn pitch_oscillation_and_frequency_curves_follow_the_track() {
+    let fs = 500.0;
+    let n = 2001;
+    let t: Vec<f64> = (0..n).map(|i| i as f64 / fs).collect();
+    let tau = std::f64::consts::TAU;
+    let pos: Vec<[f64; 3]> = t.iter().map(|t| [2.5 * t, 0.0, 1.9 - 0.4 * t]).collect();
+    // The phase is continuous at 2 s, where amplitude and frequency change.
+    let pitch: Vec<f64> = t
+        .iter()
+        .map(|&t| {
+            let (amp, phase) = if t < 2.0 {
+                (2.0, tau * 8.0 * t)
+            } else {
+                (4.0, tau * (16.0 + 6.0 * (t - 2.0)))
+            };
+            (-20.0 + amp * phase.sin()).to_radians()
+        })
+        .collect();
+    let track = Track {
+        t: &t,
+        pos: &pos,
+        pitch: &pitch,
+    };
+    let gain = |f: f64| (1.0 / (1.0 + (4.0 / f).powi(4))) * (1.0 / (1.0 + (f / 20.0).powi(4)));
+    let osc = brb::flight::pitch_osc_curve(&track, 0.5, 0.1);
+    let freq = brb::flight::flap_frequency_curve(&track, 0.5, 0.1);
+    assert_eq!(osc.len(), 36);
+    assert_eq!(freq.len(), osc.len());
+    let mut checked = 0;
+    for ((c, rms), (c2, f)) in osc.iter().zip(&freq) {
+        assert_eq!(c, c2);
+        // Windows clear of the change and of the filter's start-up at the ends.
+        let (want_rms, want_f) = match *c {
+            c if (0.5..=1.7).contains(&c) => (gain(8.0) * 2.0 / 2f64.sqrt(), 8.0),
+            c if (2.3..=3.5).contains(&c) => (gain(6.0) * 4.0 / 2f64.sqrt(), 6.0),
+            _ => continue,
+        };
+        assert!(
+            (rms / want_rms - 1.0).abs() < 0.08,
+            "{c} s: {rms} vs {want_rms}"
+        );
+        assert!((f - want_f).abs() < 0.5, "{c} s: {f} Hz vs {want_f}");
+        checked += 1;
+    }
+    assert!(checked >= 24, "{checked} windows checked");
+    let whole = FlightMetrics::of(&track).pitch_osc_rms_deg;
+    let (lo, hi) = (osc[3].1, osc[30].1);
+    assert!(whole > lo && whole < hi, "{lo} < {whole} < {hi}");
+}
+
 /// `flight.release_pitch_deg` releases the robot at that pitch (the motion-capture sign,
 /// negative = nose up), its point D at the release height and its mechanism as at a level
 /// release.

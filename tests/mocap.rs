@@ -450,6 +450,7 @@ fn validate_writes_the_table_and_the_plots() {
         "-attitude.png",
         "-trajectory.png",
         "-flap-frequency.png",
+        "-pitch-oscillation.png",
         ".rrd",
     ] {
         assert!(

@@ -108,6 +108,7 @@ fn polar(aoa_deg: f64, pitch_nm: f64, normal_force_n: f64) -> Point {
         lift_n: normal_force_n,
         thrust_n: 0.0,
         normal_force_n,
+        forward_force_n: 0.0,
         pitch_nm,
         trim_shift_mm: pitch_nm / normal_force_n * 1e3,
         flap_frequency_hz: 8.0,
@@ -145,10 +146,121 @@ fn trim_and_neutral_point_of_linear_polars() {
     }
 }
 
+/// A moment curve with a hump, M = c - k (a - a1)^2, crosses zero twice: first on its rising
+/// side (unstable), then on its falling side (stable), at a1 -/+ sqrt(c / k).
+#[test]
+fn a_humped_moment_curve_has_an_unstable_and_a_stable_trim() {
+    let m = model(BENCH, &[]);
+    let (c, k, a1) = (2e-3, 2e-6, 35.0);
+    let points: Vec<Point> = (0..71)
+        .map(|i| {
+            let a = i as f64;
+            polar(a, c - k * (a - a1).powi(2), 0.01 + 0.005 * a)
+        })
+        .collect();
+    let t = tunnel::reduce(&m, SPEED, -0.05, 0.012, points);
+    let half = (c / k).sqrt();
+    assert_eq!(t.trims.len(), 2, "{:?}", t.trims);
+    for (trim, (at, stable)) in t.trims.iter().zip([(a1 - half, false), (a1 + half, true)]) {
+        // Linear interpolation on a 1-degree grid of a parabola.
+        assert!((trim.aoa_deg - at).abs() < 0.01, "{} vs {at}", trim.aoa_deg);
+        assert_eq!(trim.stable, stable);
+        // dM/da = -2 k (a - a1) per degree, over the bracketing degree.
+        let slope = -2.0 * k * (trim.aoa_deg - a1) / 1f64.to_radians();
+        assert!(
+            (trim.pitch_stiffness_nm_per_rad - slope).abs() < 0.02 * slope.abs(),
+            "{} vs {slope}",
+            trim.pitch_stiffness_nm_per_rad
+        );
+    }
+    assert_eq!(t.trim_aoa_deg, Some(t.trims[0].aoa_deg));
+}
+
+/// `--trim-at`: the robot's centre of mass moved up and forward by what the tunnel reports
+/// for a height (through the fuselage body's own centre of mass) trims it at that angle, with
+/// the stiffness it reported; the air's loads do not change.
+#[test]
+fn the_centre_of_mass_reported_for_a_trim_trims_there() {
+    let scene = "scenes/flight-fixed.toml";
+    let opts = |sets: Vec<String>, trim_at: Option<f64>| TunnelOptions {
+        scene: PathBuf::from(scene),
+        sets,
+        speed: SPEED,
+        aoa_deg: (20.0, 40.0, 3),
+        duration: Some(0.6),
+        settle: 0.5,
+        trim_at,
+        heights_mm: (-20.0, 20.0, 2),
+        ..Default::default()
+    };
+    let before = tunnel::run(&opts(vec![], Some(30.0))).unwrap();
+    let rows = &before.centre_of_mass_for_trim;
+    assert_eq!(rows.len(), 2);
+    let m = model(scene, &[]);
+    let com = |m: &brb::model::Model| {
+        brb::probe::centre_of_mass(&brb::sim::Simulation::new(m).unwrap().world)
+    };
+    let robot = brb::probe::mass(&brb::sim::Simulation::new(&m).unwrap().world);
+    let share = robot / (m.fuselage.mass + m.fuselage.band_mass);
+    for row in rows {
+        let sets = vec![
+            format!(
+                "fuselage.com_behind_nose_mm={}",
+                m.fuselage.com_behind_nose * 1e3 - row.forward_mm * share
+            ),
+            format!(
+                "fuselage.com_height_mm={}",
+                m.fuselage.com_height * 1e3 + row.up_mm * share
+            ),
+        ];
+        let moved = model(scene, &sets.iter().map(String::as_str).collect::<Vec<_>>());
+        let shift = (com(&moved) - com(&m)) * 1e3;
+        assert!(
+            (shift.x - row.forward_mm).abs() < 1e-6,
+            "{shift:?} vs {row:?}"
+        );
+        assert!((shift.z - row.up_mm).abs() < 1e-6, "{shift:?} vs {row:?}");
+        let after = tunnel::run(&opts(sets, None)).unwrap();
+        let (p, q) = (&before.points, &after.points);
+        for (p, q) in p.iter().zip(q) {
+            assert!(
+                (q.normal_force_n - p.normal_force_n).abs() < 1e-12,
+                "the air changed"
+            );
+            assert!(
+                (q.forward_force_n - p.forward_force_n).abs() < 1e-12,
+                "the air changed"
+            );
+        }
+        println!(
+            "up {:+.0} mm, forward {:+.2} mm: 30 deg {:+.3} -> {:+.6} mN m; stiffness {:+.3} mN m/rad reported, {:+.3} flown",
+            row.up_mm,
+            row.forward_mm,
+            p[1].pitch_nm * 1e3,
+            q[1].pitch_nm * 1e3,
+            row.pitch_stiffness_nm_per_rad * 1e3,
+            (q[2].pitch_nm - q[0].pitch_nm) / 20f64.to_radians() * 1e3
+        );
+        assert!(
+            q[1].pitch_nm.abs() < 1e-3 * p[1].pitch_nm.abs(),
+            "{} N m",
+            q[1].pitch_nm
+        );
+        let flown = (q[2].pitch_nm - q[0].pitch_nm) / 20f64.to_radians();
+        assert!(
+            (flown - row.pitch_stiffness_nm_per_rad).abs() < 1e-9,
+            "{flown} vs {}",
+            row.pitch_stiffness_nm_per_rad
+        );
+    }
+    // The two heights need different forward moves: the wings' forward force acts above.
+    assert!((rows[1].forward_mm - rows[0].forward_mm).abs() > 1.0);
+}
+
 #[test]
 fn bad_ranges_are_refused() {
     for spec in ["10:0:5", "0:10", "0:10:1", "a:10:5", "0:nan:5"] {
-        let parsed = tunnel::parse_angles(spec);
+        let parsed = tunnel::parse_spaced("--aoa", spec);
         let refused = match parsed {
             Err(_) => true,
             Ok(aoa_deg) => tunnel::run(&TunnelOptions {
@@ -161,6 +273,28 @@ fn bad_ranges_are_refused() {
             .is_err(),
         };
         assert!(refused, "{spec} was accepted");
+    }
+    // --trim-at needs points either side of it, and heights as the angles are given.
+    for (trim_at, heights_mm) in [
+        (0.0, (-20.0, 20.0, 3)),
+        (10.0, (-20.0, 20.0, 3)),
+        (f64::NAN, (-20.0, 20.0, 3)),
+        (5.0, (20.0, -20.0, 3)),
+        (5.0, (0.0, 10.0, 1)),
+    ] {
+        let refused = tunnel::run(&TunnelOptions {
+            scene: PathBuf::from(BENCH),
+            speed: SPEED,
+            aoa_deg: (0.0, 10.0, 3),
+            settle: 0.5,
+            trim_at: Some(trim_at),
+            heights_mm,
+            ..Default::default()
+        });
+        assert!(
+            matches!(refused, Err(brb::cli::CliError::Usage(_))),
+            "--trim-at {trim_at} with {heights_mm:?} was accepted"
+        );
     }
 }
 
