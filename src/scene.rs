@@ -790,6 +790,7 @@ fn name_ok(name: &str) -> bool {
 /// | `sim.pgs_iterations` | 1 to 256 | |
 /// | `sim.max_crank_step_deg` | (0, 10] | larger steps skip the dead-centre passages |
 /// | `sim.max_loop_drift_mm` | (0, 10] mm | |
+/// | `fuselage.com_height_mm` | [-200, 200] mm | no farther from D than about a wing's span |
 /// | `sim.duration_s` | one step to [`MAX_DURATION_S`] | |
 /// | `sim.duration_s * sim.sample_hz` | at most [`MAX_SAMPLES`] | |
 /// | `sim.duration_s * sim.record_hz` | at most [`MAX_FRAMES`] | |
@@ -900,6 +901,15 @@ fn validate(s: &LoadedScene) -> Result<(), SceneError> {
             10.0,
             true,
             "deg",
+        ),
+        // Farther than the wing's span from D is no centre of mass of this robot.
+        (
+            "fuselage.com_height_mm",
+            sc.fuselage.com_height_mm,
+            -200.0,
+            200.0,
+            false,
+            "mm",
         ),
         (
             "sim.max_loop_drift_mm",
@@ -1094,7 +1104,6 @@ fn aero(s: &LoadedScene) -> Result<(), SceneError> {
         "fuselage.com_behind_nose_mm",
         s.scene.fuselage.com_behind_nose_mm,
     )?;
-    finite(s, "fuselage.com_height_mm", s.scene.fuselage.com_height_mm)?;
     let band_length = s.scene.fuselage.band_length_mm;
     finite(s, "fuselage.band_length_mm", band_length)?;
     if band_length <= 0.0 {
