@@ -44,6 +44,15 @@ impl Coefficients {
             a_l: 1.966 - 3.94 * re.powf(-0.429),
         }
     }
+    /// The lift coefficient times `lift`, the drag coefficients times `drag`
+    /// (`aero.lift_scale`, `aero.drag_scale`).
+    pub fn scaled(self, lift: f64, drag: f64) -> Self {
+        Coefficients {
+            a_d: drag * self.a_d,
+            c_d0: drag * self.c_d0,
+            a_l: lift * self.a_l,
+        }
+    }
     /// Eq. (19): C_Dt = C_D0 + A_D (1 - cos 2 alpha).
     pub fn drag(&self, alpha: f64) -> f64 {
         self.c_d0 + self.a_d * (1.0 - (2.0 * alpha).cos())
@@ -226,7 +235,7 @@ impl Stage {
 
     fn apply_blade(&mut self, m: &Model, world: &mut World) {
         let a = &m.aero;
-        let coeffs = Coefficients::at(self.reynolds(m));
+        let coeffs = Coefficients::at(self.reynolds(m)).scaled(a.lift_scale, a.drag_scale);
         let fixed_alpha = (a.aoa == AoaMode::Paper).then_some(a.paper_aoa);
         let frame = world.frame();
         let loaded = loaded_bodies(world);

@@ -200,6 +200,65 @@ impl Trajectory {
         flap_frequency_curve(&self.track(&self.pitch()), window, step)
     }
 
+    /// The mean air load between `from` and `to` (s), from the motion alone: with `mass`
+    /// (kg) and `gravity` (m/s^2), F = m (a - g), a the second derivative of the least-squares
+    /// parabola through each coordinate of the position. It is resolved against the path
+    /// at the window's centre. For a trial the position is the tracked body's origin, not the
+    /// centre of mass: the difference, the body's angular acceleration times the offset, is
+    /// about 1 mN over a window of a few wing beats (pitch changing 8 deg in 0.5 s, 5 cm).
+    /// None where the window leaves the flight or holds fewer than 10 samples.
+    pub fn loads(&self, from: f64, to: f64, mass: f64, gravity: f64) -> Option<WindowLoads> {
+        let n = self.t.len();
+        if n < 2 || from < self.t[0] || to > self.t[n - 1] || to <= from {
+            return None;
+        }
+        let (a, b) = (
+            self.t.partition_point(|t| *t < from),
+            self.t.partition_point(|t| *t <= to),
+        );
+        if b - a < 10 {
+            return None;
+        }
+        let tc = 0.5 * (from + to);
+        let t = &self.t[a..b];
+        let mut vel = Vector::ZERO;
+        let mut acc = Vector::ZERO;
+        for c in 0..3 {
+            let x: Vec<f64> = self.pos[a..b].iter().map(|p| p[c]).collect();
+            let [_, rate, half_acc] = crate::signal::parabola(t, &x, tc)?;
+            vel[c] = rate;
+            acc[c] = 2.0 * half_acc;
+        }
+        let force = mass * (acc + gravity * Vector::Z);
+        let speed = vel.length();
+        let horizontal = vel.x.hypot(vel.y);
+        // Along the path; up, normal to it in the vertical plane through it; and to the side.
+        let along = vel / speed;
+        let up = (Vector::Z - along * along.z).normalize();
+        let side = along.cross(up);
+        let pitch = self.rpy[a..b].iter().map(|r| r[1]).sum::<f64>() / (b - a) as f64;
+        let path = (-vel.z).atan2(horizontal);
+        Some(WindowLoads {
+            from_s: from,
+            to_s: to,
+            speed_mps: speed,
+            path_deg: path.to_degrees(),
+            pitch_deg: pitch.to_degrees(),
+            // The body's x axis stands -pitch above the horizontal, the path -path.
+            aoa_deg: (path - pitch).to_degrees(),
+            lift_n: force.dot(up),
+            thrust_n: force.dot(along),
+            side_n: force.dot(side),
+        })
+    }
+
+    /// Wing beats per second between `from` and `to` (s), from the pitch band.
+    pub fn flap_frequency_between(&self, from: f64, to: f64) -> f64 {
+        let pitch = self.pitch();
+        let track = self.track(&pitch);
+        beats(&track, &pitch_band(&track), from, to)
+    }
+
     /// The pitch oscillation over the flight (see [`pitch_osc_curve`]).
     pub fn pitch_osc_curve(&self, window: f64, step: f64) -> Vec<(f64, f64)> {
         pitch_osc_curve(&self.track(&self.pitch()), window, step)
@@ -276,6 +335,27 @@ pub fn pitch_osc_curve(track: &Track, window: f64, step: f64) -> Vec<(f64, f64)>
         let b = track.t.partition_point(|t| *t < to);
         rms(&band[a..b])
     })
+}
+
+/// The mean air load over a stretch of flight, measured from the motion
+/// ([`Trajectory::loads`]), in the terms of `brb tunnel`: lift normal to the path, thrust
+/// along it, at the angle of attack between the body's x axis and the path.
+#[derive(Debug, Clone, Serialize)]
+pub struct WindowLoads {
+    pub from_s: f64,
+    pub to_s: f64,
+    pub speed_mps: f64,
+    /// The path's descent below the horizontal, deg.
+    pub path_deg: f64,
+    /// Mean pitch, nose-up negative (the motion-capture convention).
+    pub pitch_deg: f64,
+    pub aoa_deg: f64,
+    /// Normal to the path, in the vertical plane through it, up.
+    pub lift_n: f64,
+    /// Along the path, forward: thrust less drag.
+    pub thrust_n: f64,
+    /// Normal to both: what turns the path.
+    pub side_n: f64,
 }
 
 /// Flight metrics: the same for a simulation and a motion-capture trial.

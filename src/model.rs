@@ -269,6 +269,9 @@ pub struct AeroParams {
     pub u_ref: Option<f64>,
     /// Uniform wind, world frame.
     pub wind: Vector,
+    /// The factors on Lee et al.'s lift and drag coefficients.
+    pub lift_scale: f64,
+    pub drag_scale: f64,
     /// Quadratic model: flapping-hinge drag torque = -c theta'|theta'|, c = 1/2 rho C_D int c r^3 dr
     /// (the paper's M_Fdrag, Eq. (17), with u = r theta').
     pub quadratic_c: f64,
@@ -393,6 +396,8 @@ impl Model {
             centre_of_pressure: s.aero.centre_of_pressure,
             u_ref: s.aero.u_ref_m_s,
             wind: Vector::from_array(s.aero.wind_m_s),
+            lift_scale: s.aero.lift_scale,
+            drag_scale: s.aero.drag_scale,
         };
         let sim_s = &s.sim;
         let every = |hz: f64| {

@@ -299,6 +299,16 @@ pub struct Aero {
     /// Uniform wind in the world frame.
     #[serde(default)]
     pub wind_m_s: [f64; 3],
+    /// Blade elements: factors on Lee et al.'s lift coefficient (A_L) and drag coefficients
+    /// (A_D, C_D0), 1 as measured on revolving wings (the paper's): for fits of the air loads.
+    #[serde(default = "one")]
+    pub lift_scale: f64,
+    #[serde(default = "one")]
+    pub drag_scale: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -790,6 +800,7 @@ fn name_ok(name: &str) -> bool {
 /// | `sim.pgs_iterations` | 1 to 256 | |
 /// | `sim.max_crank_step_deg` | (0, 10] | larger steps skip the dead-centre passages |
 /// | `sim.max_loop_drift_mm` | (0, 10] mm | |
+/// | `aero.lift_scale`, `aero.drag_scale` | (0, 10] | |
 /// | `fuselage.com_height_mm` | [-200, 200] mm | no farther from D than about a wing's span |
 /// | `sim.duration_s` | one step to [`MAX_DURATION_S`] | |
 /// | `sim.duration_s * sim.sample_hz` | at most [`MAX_SAMPLES`] | |
@@ -902,6 +913,8 @@ fn validate(s: &LoadedScene) -> Result<(), SceneError> {
             true,
             "deg",
         ),
+        ("aero.lift_scale", sc.aero.lift_scale, 0.0, 10.0, true, ""),
+        ("aero.drag_scale", sc.aero.drag_scale, 0.0, 10.0, true, ""),
         // Farther than the wing's span from D is no centre of mass of this robot.
         (
             "fuselage.com_height_mm",
@@ -932,7 +945,12 @@ fn validate(s: &LoadedScene) -> Result<(), SceneError> {
         let below = if open { v <= lo } else { v < lo };
         if below || v > hi {
             let l = if open { "(" } else { "[" };
-            return Err(s.error(key, format!("must lie in {l}{lo}, {hi}] {unit}, got {v}")));
+            let unit = if unit.is_empty() {
+                String::new()
+            } else {
+                format!(" {unit}")
+            };
+            return Err(s.error(key, format!("must lie in {l}{lo}, {hi}]{unit}, got {v}")));
         }
     }
     if !name_ok(&sc.name) {

@@ -57,6 +57,24 @@ pub fn zero_crossing_frequency(t: &[f64], x: &[f64]) -> f64 {
     0.5 * (crossings.len() - 1) as f64 / span
 }
 
+/// The least-squares parabola x(t) = c0 + c1 (t - tc) + c2 (t - tc)^2 through the samples:
+/// [c0, c1, c2], so the value, the rate and half the second derivative at `tc`. None with
+/// fewer than three samples or all at one time.
+pub fn parabola(t: &[f64], x: &[f64], tc: f64) -> Option<[f64; 3]> {
+    let mut normal = nalgebra::Matrix3::<f64>::zeros();
+    let mut rhs = nalgebra::Vector3::<f64>::zeros();
+    for (t, x) in t.iter().zip(x) {
+        let d = t - tc;
+        let row = nalgebra::Vector3::new(1.0, d, d * d);
+        normal += row * row.transpose();
+        rhs += row * *x;
+    }
+    if t.len() < 3 {
+        return None;
+    }
+    normal.lu().solve(&rhs).map(|c| [c[0], c[1], c[2]])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

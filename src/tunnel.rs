@@ -192,52 +192,13 @@ pub fn run(opts: &TunnelOptions) -> Result<Tunnel, CliError> {
         )));
     }
     cli::check_jobs(opts.jobs)?;
-    // Every model is compiled before any runs, so bad input writes nothing.
-    let models = angles
-        .iter()
-        .map(|a| {
-            let (s, c) = a.to_radians().sin_cos();
-            let mut sets = opts.sets.clone();
-            sets.push("fuselage.clamped=true".into());
-            sets.push(format!(
-                "aero.wind_m_s=[{:e}, 0.0, {:e}]",
-                -opts.speed * c,
-                opts.speed * s
-            ));
-            cli::load_model(&opts.scene, &sets, opts.duration)
-        })
-        .collect::<Result<Vec<Model>, _>>()?;
-    let pool = cli::thread_pool(opts.jobs)?;
-    let runs = pool.install(|| {
-        models
-            .par_iter()
-            .zip(&angles)
-            .map(|(m, a)| {
-                let mut loads = Vec::new();
-                let run = crate::sim::run_observed(m, |sim| {
-                    if opts.strips {
-                        loads.push((sim.t, strip_loads(&sim.world, &sim.aero)));
-                    }
-                })
-                .map_err(|(_, e)| {
-                    CliError::Run(format!("{} at {a} deg angle of attack: {e}", m.name))
-                })?;
-                let window = cycle_window(m, &run, *a, opts.settle)?;
-                let shares = if opts.strips {
-                    strip_shares(m, &run, &loads, *a, window)
-                } else {
-                    Vec::new()
-                };
-                Ok((point(&run, *a, window), shares))
-            })
-            .collect::<Result<Vec<_>, CliError>>()
-    })?;
+    let states: Vec<(f64, f64)> = angles.iter().map(|a| (opts.speed, *a)).collect();
+    let (m, runs) = clamped_points(opts, &states)?;
     let (runs, shares): (Vec<Point>, Vec<Vec<StripShare>>) = runs.into_iter().unzip();
-    let m = &models[0];
-    let first = crate::sim::Simulation::new(m).map_err(|e| CliError::Run(e.to_string()))?;
+    let first = crate::sim::Simulation::new(&m).map_err(|e| CliError::Run(e.to_string()))?;
     let com = crate::probe::centre_of_mass(&first.world);
     let mass = crate::probe::mass(&first.world);
-    let mut tunnel = reduce(m, opts.speed, com.x, mass, runs);
+    let mut tunnel = reduce(&m, opts.speed, com.x, mass, runs);
     if let Some(a) = opts.trim_at {
         tunnel.centre_of_mass_for_trim = centre_for_trim(&tunnel.points, a, &heights)?;
     }
@@ -263,6 +224,63 @@ pub fn run(opts: &TunnelOptions) -> Result<Tunnel, CliError> {
         }
     }
     Ok(tunnel)
+}
+
+/// The scene clamped in the wind at each (air speed m/s, angle of attack deg) of `states`, in
+/// parallel: each run's cycle means and, with `opts.strips`, its strips' shares; and the first
+/// state's model. `opts.speed` is not used. Every model is compiled before any runs, so bad
+/// input writes nothing.
+pub fn clamped_points(
+    opts: &TunnelOptions,
+    states: &[(f64, f64)],
+) -> Result<(Model, Vec<(Point, Vec<StripShare>)>), CliError> {
+    let models = states
+        .iter()
+        .map(|(speed, a)| {
+            let (s, c) = a.to_radians().sin_cos();
+            let mut sets = opts.sets.clone();
+            sets.push("fuselage.clamped=true".into());
+            sets.push(format!(
+                "aero.wind_m_s=[{:e}, 0.0, {:e}]",
+                -speed * c,
+                speed * s
+            ));
+            cli::load_model(&opts.scene, &sets, opts.duration)
+        })
+        .collect::<Result<Vec<Model>, _>>()?;
+    let pool = cli::thread_pool(opts.jobs)?;
+    let runs = pool.install(|| {
+        models
+            .par_iter()
+            .zip(states)
+            .map(|(m, (speed, a))| {
+                let mut loads = Vec::new();
+                let run = crate::sim::run_observed(m, |sim| {
+                    if opts.strips {
+                        loads.push((sim.t, strip_loads(&sim.world, &sim.aero)));
+                    }
+                })
+                .map_err(|(_, e)| {
+                    CliError::Run(format!(
+                        "{} in a {speed} m/s wind at {a} deg angle of attack: {e}",
+                        m.name
+                    ))
+                })?;
+                let window = cycle_window(m, &run, *a, opts.settle)?;
+                let shares = if opts.strips {
+                    strip_shares(m, &run, &loads, *a, window)
+                } else {
+                    Vec::new()
+                };
+                Ok((point(&run, *a, window), shares))
+            })
+            .collect::<Result<Vec<_>, CliError>>()
+    })?;
+    let first = models
+        .into_iter()
+        .next()
+        .ok_or_else(|| CliError::Usage("no wind to run the clamped robot in".into()))?;
+    Ok((first, runs))
 }
 
 /// The averaging window of one run: from the first stroke maximum after `settle` of the run

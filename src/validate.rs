@@ -3,9 +3,10 @@
 
 use crate::cli::{self, CliError};
 use crate::compare::Comparison;
-use crate::flight::{FlightMetrics, Trajectory, CURVE_STEP_S, CURVE_WINDOW_S};
+use crate::flight::{FlightMetrics, Trajectory, WindowLoads, CURVE_STEP_S, CURVE_WINDOW_S};
 use crate::mocap::{Correction, Trial, TrialInfo};
 use crate::output;
+use crate::tunnel::{Point, TunnelOptions};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -18,6 +19,24 @@ pub struct ValidateOptions {
     pub sets: Vec<String>,
     pub duration: Option<f64>,
     pub view: cli::View,
+}
+
+/// The trial's air loads are measured over windows of this many seconds, from the hand's
+/// let-go on ([`crate::mocap::LET_GO_S`]) ...
+pub const LOADS_WINDOW_S: f64 = 0.5;
+/// ... and the clamped model's at each window's speed and angle of attack over runs this
+/// long, averaged from half-way (the band then near fully wound, as early in a flight).
+pub const LOADS_TUNNEL_S: f64 = 1.0;
+
+/// One window of the trial: its air loads from its motion, and the clamped model's in the
+/// wind of the same speed at the same angle of attack (`brb tunnel`'s point).
+#[derive(Debug, Clone, Serialize)]
+pub struct LoadsRow {
+    pub trial: WindowLoads,
+    pub trial_flap_frequency_hz: f64,
+    pub model: Point,
+    /// Model over trial.
+    pub lift_ratio: f64,
 }
 
 /// One metric, simulated and measured.
@@ -97,6 +116,8 @@ pub struct Validation {
     /// The RMS of the pitch band (4-20 Hz) window by window: the wing beats' oscillation,
     /// apart from a tumble.
     pub pitch_osc_curve: Curve,
+    /// The air loads along the trial beside the model's (empty from [`compare`] alone).
+    pub loads: Vec<LoadsRow>,
     /// Files written, relative to the output folder.
     pub files: Vec<String>,
 }
@@ -134,6 +155,7 @@ pub fn run(opts: &ValidateOptions) -> Result<Validation, CliError> {
         &measured,
         result.metrics.flight_end.clone(),
     );
+    report.loads = loads(opts, &model, &measured)?;
     report.files.extend(
         [&result.csv, &result.rrd]
             .into_iter()
@@ -142,6 +164,43 @@ pub fn run(opts: &ValidateOptions) -> Result<Validation, CliError> {
             .map(|n| n.to_string_lossy().into_owned()),
     );
     write_outputs(&opts.out, report, &sim, &measured)
+}
+
+/// The trial's air loads window by window ([`Trajectory::loads`], with the scene's mass), and
+/// the clamped model's at each window's speed and angle of attack, run in parallel.
+pub fn loads(
+    opts: &ValidateOptions,
+    model: &crate::model::Model,
+    measured: &Trajectory,
+) -> Result<Vec<LoadsRow>, CliError> {
+    let sim = crate::sim::Simulation::new(model).map_err(|e| CliError::Run(e.to_string()))?;
+    let mass = crate::probe::mass(&sim.world);
+    let windows: Vec<WindowLoads> = (0..)
+        .map(|i| crate::mocap::LET_GO_S + i as f64 * LOADS_WINDOW_S)
+        .map_while(|from| measured.loads(from, from + LOADS_WINDOW_S, mass, model.sim.gravity))
+        .collect();
+    if windows.is_empty() {
+        return Ok(Vec::new());
+    }
+    let states: Vec<(f64, f64)> = windows.iter().map(|w| (w.speed_mps, w.aoa_deg)).collect();
+    let tunnel = TunnelOptions {
+        scene: opts.scene.clone(),
+        sets: opts.sets.clone(),
+        duration: Some(LOADS_TUNNEL_S),
+        settle: 0.5,
+        ..Default::default()
+    };
+    let (_, points) = crate::tunnel::clamped_points(&tunnel, &states)?;
+    Ok(windows
+        .into_iter()
+        .zip(points)
+        .map(|(w, (p, _))| LoadsRow {
+            trial_flap_frequency_hz: measured.flap_frequency_between(w.from_s, w.to_s),
+            lift_ratio: p.lift_n / w.lift_n,
+            trial: w,
+            model: p,
+        })
+        .collect())
 }
 
 /// The comparison of a simulated flight with a trial.
@@ -166,6 +225,7 @@ pub fn compare(
         rows,
         flap_frequency_curve: Curve::of(sim, measured, Trajectory::flap_frequency_curve),
         pitch_osc_curve: Curve::of(sim, measured, Trajectory::pitch_osc_curve),
+        loads: Vec::new(),
         files: Vec::new(),
     }
 }
@@ -245,6 +305,29 @@ pub fn table(v: &Validation) -> String {
             c.max_deviation_pct,
             c.rms_deviation_pct
         ));
+    }
+    if !v.loads.is_empty() {
+        s.push_str(&format!(
+            "air loads along the trial (m (a - g) over {LOADS_WINDOW_S} s windows) and the clamped model's at the same speed and angle of attack:\n  window_s   U_m_s aoa_deg  flap_hz trial/model  lift_n trial   model  ratio  thrust_n trial   model   side_n\n"
+        ));
+        for r in &v.loads {
+            let (w, p) = (&r.trial, &r.model);
+            s.push_str(&format!(
+                "{:4.1}-{:4.1} {:7.2} {:7.1} {:8.2} {:6.2} {:12.4} {:7.4} {:6.2} {:14.4} {:7.4} {:8.4}\n",
+                w.from_s,
+                w.to_s,
+                w.speed_mps,
+                w.aoa_deg,
+                r.trial_flap_frequency_hz,
+                p.flap_frequency_hz,
+                w.lift_n,
+                p.lift_n,
+                r.lift_ratio,
+                w.thrust_n,
+                p.thrust_n,
+                w.side_n
+            ));
+        }
     }
     s
 }

@@ -102,26 +102,32 @@ fn free_body_conserves_momentum() {
 }
 
 /// In flight (gravity and air on) the momentum stage removes most of the flight scenes'
-/// error: after 0.5 s the centre of mass is 6.6 mm from where the fine solver puts it, against
-/// 40 mm without the stage (the fine solver itself moves 0.1 mm with it).
+/// error: after 0.5 s the centre of mass is 7.6 mm from where the fine solver puts it, against
+/// 18.4 mm without the stage; with the paper's air loads, which flap the wings harder, 6.6
+/// against 40 mm (the fine solver itself moves 0.1 mm with it).
 #[test]
 fn momentum_stage_brings_the_flight_step_near_the_fine_solver() {
-    let end = |sets: &[&str]| {
-        let mut all = vec!["sim.duration_s=0.5"];
-        all.extend_from_slice(sets);
-        let r = run(&model(FLIGHT, &all));
-        Vector::from_array(r.samples.last().unwrap().com)
-    };
-    let fine = end(&FINE);
-    let (on, raw) = (end(&[]), end(&[RAW]));
-    let (e_on, e_raw) = ((on - fine).length(), (raw - fine).length());
-    println!(
-        "after 0.5 s: {:.1} mm with the momentum stage, {:.1} mm without",
-        e_on * 1e3,
-        e_raw * 1e3
-    );
-    assert!(e_on < 0.012, "{e_on} m");
-    assert!(e_raw > 3.0 * e_on, "{e_raw} m against {e_on} m");
+    for (scene, gain) in [
+        (FLIGHT, 2.0),
+        ("scenes/paper-loads/flight-undulating.toml", 3.0),
+    ] {
+        let end = |sets: &[&str]| {
+            let mut all = vec!["sim.duration_s=0.5"];
+            all.extend_from_slice(sets);
+            let r = run(&model(scene, &all));
+            Vector::from_array(r.samples.last().unwrap().com)
+        };
+        let fine = end(&FINE);
+        let (on, raw) = (end(&[]), end(&[RAW]));
+        let (e_on, e_raw) = ((on - fine).length(), (raw - fine).length());
+        println!(
+            "{scene} after 0.5 s: {:.1} mm with the momentum stage, {:.1} mm without",
+            e_on * 1e3,
+            e_raw * 1e3
+        );
+        assert!(e_on < 0.012, "{e_on} m");
+        assert!(e_raw > gain * e_on, "{e_raw} m against {e_on} m");
+    }
 }
 
 /// Unwound band, rigid wings, no air: the robot falls at g from its release until the first

@@ -30,7 +30,13 @@ const STILL: [&str; 5] = [
 fn by_hand(m: &brb::model::Model, theta_a: f64, com: Vector, aoa: f64) -> (f64, f64) {
     let w = &m.wing;
     let wind = SPEED * Vector::new(-aoa.cos(), 0.0, aoa.sin());
-    let c = Coefficients::at(w.cbar * SPEED / m.aero.nu);
+    let lee = Coefficients::at(w.cbar * SPEED / m.aero.nu);
+    // `aero.lift_scale` and `aero.drag_scale` multiply Lee et al.'s lift and drag laws.
+    let c = Coefficients {
+        a_l: m.aero.lift_scale * lee.a_l,
+        a_d: m.aero.drag_scale * lee.a_d,
+        c_d0: m.aero.drag_scale * lee.c_d0,
+    };
     let (mut fz, mut pitch) = (0.0, 0.0);
     for sign in [1.0, -1.0] {
         for s in &m.aero.strips {
@@ -63,9 +69,21 @@ fn by_hand(m: &brb::model::Model, theta_a: f64, com: Vector, aoa: f64) -> (f64, 
     (fz, pitch)
 }
 
+/// With the paper's coefficients, and with the lift and the drag scaled apart (as
+/// `scenes/fitted-loads.toml` scales both).
 #[test]
 fn still_wings_carry_the_blade_element_loads_summed_by_hand() {
-    let sets: Vec<String> = STILL.iter().map(|s| s.to_string()).collect();
+    for scales in [[1.0, 1.0], [0.43, 0.7]] {
+        still_wings_by_hand(&[
+            format!("aero.lift_scale={}", scales[0]),
+            format!("aero.drag_scale={}", scales[1]),
+        ]);
+    }
+}
+
+fn still_wings_by_hand(scales: &[String]) {
+    let mut sets: Vec<String> = STILL.iter().map(|s| s.to_string()).collect();
+    sets.extend_from_slice(scales);
     let opts = TunnelOptions {
         scene: PathBuf::from(BENCH),
         sets: sets.clone(),
@@ -75,7 +93,7 @@ fn still_wings_carry_the_blade_element_loads_summed_by_hand() {
         ..Default::default()
     };
     let t = tunnel::run(&opts).unwrap();
-    let m = model(BENCH, &STILL);
+    let m = model(BENCH, &sets.iter().map(String::as_str).collect::<Vec<_>>());
     let sim = brb::sim::Simulation::new(&m).unwrap();
     let com = brb::probe::centre_of_mass(&sim.world);
     let theta_a = sim
