@@ -278,6 +278,51 @@ fn flight_metrics_of_a_synthetic_glide() {
     }
 }
 
+/// The air load read off a flight's motion: on a path of constant acceleration a, the force
+/// is m (a - g) everywhere, resolved against the path at the window's centre.
+#[test]
+fn loads_from_the_motion_of_a_known_path() {
+    let (mass, g) = (0.012, 9.81);
+    let (v0, acc) = (Vector::new(2.0, 0.5, -0.3), Vector::new(0.8, -0.2, -1.5));
+    let t: Vec<f64> = (0..=300).map(|i| i as f64 * 0.01).collect();
+    let pitch = -0.35;
+    let trajectory = brb::flight::Trajectory {
+        t: t.clone(),
+        pos: t
+            .iter()
+            .map(|&t| (Vector::new(0.0, 0.0, 2.0) + v0 * t + 0.5 * acc * t * t).to_array())
+            .collect(),
+        vel: Vec::new(),
+        rpy: t.iter().map(|_| [0.0, pitch, 0.0]).collect(),
+    };
+    let w = trajectory.loads(1.0, 1.5, mass, g).unwrap();
+    let v = v0 + acc * 1.25;
+    let force = mass * (acc + g * Vector::Z);
+    let along = v.normalize();
+    let up = (Vector::Z - along * along.z).normalize();
+    let path = (-v.z).atan2(v.x.hypot(v.y));
+    for (got, want) in [
+        (w.speed_mps, v.length()),
+        (w.lift_n, force.dot(up)),
+        (w.thrust_n, force.dot(along)),
+        (w.side_n, force.dot(along.cross(up))),
+        (w.aoa_deg, (path - pitch).to_degrees()),
+        (w.pitch_deg, pitch.to_degrees()),
+    ] {
+        assert!(
+            (got - want).abs() < 1e-9 * want.abs().max(1.0),
+            "{got} vs {want}"
+        );
+    }
+    // Lift, thrust and side force are the whole force.
+    let total = (w.lift_n.powi(2) + w.thrust_n.powi(2) + w.side_n.powi(2)).sqrt();
+    assert!((total - force.length()).abs() < 1e-12);
+    assert!(
+        trajectory.loads(2.8, 3.3, mass, g).is_none(),
+        "past the end"
+    );
+}
+
 /// The windowed curves of a track whose wing-beat oscillation doubles halfway, from 8 Hz to
 /// 6 Hz: each window sees its own half, the whole-flight RMS mixes them.
 #[test]

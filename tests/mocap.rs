@@ -476,4 +476,21 @@ fn validate_writes_the_table_and_the_plots() {
         );
     }
     assert_eq!(json["trial"]["correction"], "right");
+    // The air loads along the trial: the trial's own, window by window from let-go, and the
+    // clamped model's at each window's speed and angle of attack. A glider's lift is near
+    // its weight (the scene's 10.2 g); the model's runs are the tunnel's points.
+    let loads = json["loads"].as_array().unwrap();
+    assert_eq!(loads.len(), 2, "{loads:?}");
+    let weight = 0.010225 * 9.81;
+    for (k, row) in loads.iter().enumerate() {
+        let (trial, model) = (&row["trial"], &row["model"]);
+        let from = trial["from_s"].as_f64().unwrap();
+        assert!((from - (0.2 + 0.5 * k as f64)).abs() < 1e-9, "{from}");
+        let lift = trial["lift_n"].as_f64().unwrap();
+        assert!(lift > 0.5 * weight && lift < 1.5 * weight, "{lift} N");
+        assert_eq!(model["aoa_deg"], trial["aoa_deg"]);
+        assert!(model["cycles"].as_u64().unwrap() >= 2);
+        let ratio = model["lift_n"].as_f64().unwrap() / lift;
+        assert!((row["lift_ratio"].as_f64().unwrap() - ratio).abs() < 1e-12);
+    }
 }
