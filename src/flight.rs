@@ -206,7 +206,7 @@ impl Trajectory {
     /// at the window's centre. For a trial the position is the tracked body's origin, not the
     /// centre of mass: the difference, the body's angular acceleration times the offset, is
     /// about 1 mN over a window of a few wing beats (pitch changing 8 deg in 0.5 s, 5 cm).
-    /// None where the window leaves the flight or holds fewer than 10 samples.
+    /// None where the window leaves the flight, holds fewer than 10 samples or has no path.
     pub fn loads(&self, from: f64, to: f64, mass: f64, gravity: f64) -> Option<WindowLoads> {
         let n = self.t.len();
         if n < 2 || from < self.t[0] || to > self.t[n - 1] || to <= from {
@@ -231,6 +231,9 @@ impl Trajectory {
         }
         let force = mass * (acc + gravity * Vector::Z);
         let speed = vel.length();
+        if speed < 1e-9 {
+            return None;
+        }
         let horizontal = vel.x.hypot(vel.y);
         // Along the path; up, normal to it in the vertical plane through it; and to the side.
         let along = vel / speed;

@@ -61,6 +61,9 @@ pub fn zero_crossing_frequency(t: &[f64], x: &[f64]) -> f64 {
 /// [c0, c1, c2], so the value, the rate and half the second derivative at `tc`. None with
 /// fewer than three samples or all at one time.
 pub fn parabola(t: &[f64], x: &[f64], tc: f64) -> Option<[f64; 3]> {
+    if t.len() < 3 {
+        return None;
+    }
     let mut normal = nalgebra::Matrix3::<f64>::zeros();
     let mut rhs = nalgebra::Vector3::<f64>::zeros();
     for (t, x) in t.iter().zip(x) {
@@ -68,9 +71,6 @@ pub fn parabola(t: &[f64], x: &[f64], tc: f64) -> Option<[f64; 3]> {
         let row = nalgebra::Vector3::new(1.0, d, d * d);
         normal += row * row.transpose();
         rhs += row * *x;
-    }
-    if t.len() < 3 {
-        return None;
     }
     normal.lu().solve(&rhs).map(|c| [c[0], c[1], c[2]])
 }
