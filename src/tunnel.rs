@@ -194,7 +194,8 @@ pub fn run(opts: &TunnelOptions) -> Result<Tunnel, CliError> {
     cli::check_jobs(opts.jobs)?;
     let states: Vec<(f64, f64)> = angles.iter().map(|a| (opts.speed, *a)).collect();
     let (m, runs) = clamped_points(opts, &states)?;
-    let (runs, shares): (Vec<Point>, Vec<Vec<StripShare>>) = runs.into_iter().unzip();
+    let (runs, shares): (Vec<Point>, Vec<Vec<StripShare>>) =
+        runs.into_iter().map(|c| (c.point, c.strips)).unzip();
     let first = crate::sim::Simulation::new(&m).map_err(|e| CliError::Run(e.to_string()))?;
     let com = crate::probe::centre_of_mass(&first.world);
     let mass = crate::probe::mass(&first.world);
@@ -226,6 +227,13 @@ pub fn run(opts: &TunnelOptions) -> Result<Tunnel, CliError> {
     Ok(tunnel)
 }
 
+/// One clamped run's cycle means and, with `--strips`, its strips' shares.
+#[derive(Debug, Clone)]
+pub struct Clamped {
+    pub point: Point,
+    pub strips: Vec<StripShare>,
+}
+
 /// The scene clamped in the wind at each (air speed m/s, angle of attack deg) of `states`, in
 /// parallel: each run's cycle means and, with `opts.strips`, its strips' shares; and the first
 /// state's model. `opts.speed` is not used. Every model is compiled before any runs, so bad
@@ -233,7 +241,7 @@ pub fn run(opts: &TunnelOptions) -> Result<Tunnel, CliError> {
 pub fn clamped_points(
     opts: &TunnelOptions,
     states: &[(f64, f64)],
-) -> Result<(Model, Vec<(Point, Vec<StripShare>)>), CliError> {
+) -> Result<(Model, Vec<Clamped>), CliError> {
     let models = states
         .iter()
         .map(|(speed, a)| {
@@ -267,12 +275,15 @@ pub fn clamped_points(
                     ))
                 })?;
                 let window = cycle_window(m, &run, *a, opts.settle)?;
-                let shares = if opts.strips {
+                let strips = if opts.strips {
                     strip_shares(m, &run, &loads, *a, window)
                 } else {
                     Vec::new()
                 };
-                Ok((point(&run, *a, window), shares))
+                Ok(Clamped {
+                    point: point(&run, *a, window),
+                    strips,
+                })
             })
             .collect::<Result<Vec<_>, CliError>>()
     })?;
@@ -412,8 +423,9 @@ fn moment_about(p: &Point, up: f64, forward: f64) -> f64 {
     p.pitch_nm + up * p.forward_force_n - forward * p.normal_force_n
 }
 
-/// The point's loads at `aoa` (deg), linearly interpolated between the points either side.
-fn interpolated(points: &[Point], aoa: f64) -> Point {
+/// The moment, forward force and normal force at `aoa` (deg), linearly interpolated between
+/// the points either side.
+fn interpolated(points: &[Point], aoa: f64) -> [f64; 3] {
     let j = points
         .iter()
         .position(|p| p.aoa_deg >= aoa)
@@ -422,17 +434,11 @@ fn interpolated(points: &[Point], aoa: f64) -> Point {
     let (a, b) = (&points[j - 1], &points[j]);
     let t = (aoa - a.aoa_deg) / (b.aoa_deg - a.aoa_deg);
     let lerp = |f: fn(&Point) -> f64| f(a) + t * (f(b) - f(a));
-    Point {
-        aoa_deg: aoa,
-        lift_n: lerp(|p| p.lift_n),
-        thrust_n: lerp(|p| p.thrust_n),
-        normal_force_n: lerp(|p| p.normal_force_n),
-        forward_force_n: lerp(|p| p.forward_force_n),
-        pitch_nm: lerp(|p| p.pitch_nm),
-        trim_shift_mm: f64::NAN,
-        flap_frequency_hz: lerp(|p| p.flap_frequency_hz),
-        cycles: 0,
-    }
+    [
+        lerp(|p| p.pitch_nm),
+        lerp(|p| p.forward_force_n),
+        lerp(|p| p.normal_force_n),
+    ]
 }
 
 /// Where the centre of mass would have to be to trim at `aoa`: for each height it is moved
@@ -444,8 +450,8 @@ fn centre_for_trim(
     aoa: f64,
     heights_mm: &[f64],
 ) -> Result<Vec<CentreForTrim>, CliError> {
-    let at = interpolated(points, aoa);
-    if at.normal_force_n.abs() < 1e-9 {
+    let [pitch, fx, fz] = interpolated(points, aoa);
+    if fz.abs() < 1e-9 {
         return Err(CliError::Run(format!(
             "--trim-at {aoa}: the normal force there is zero, so no move along the body trims it"
         )));
@@ -457,7 +463,8 @@ fn centre_for_trim(
         .iter()
         .map(|&up_mm| {
             let up = up_mm * 1e-3;
-            let forward = moment_about(&at, up, 0.0) / at.normal_force_n;
+            // Where M + up F_x - forward F_z, `moment_about` at `aoa`, is zero.
+            let forward = (pitch + up * fx) / fz;
             CentreForTrim {
                 aoa_deg: aoa,
                 up_mm,

@@ -6,7 +6,7 @@ use crate::compare::Comparison;
 use crate::flight::{FlightMetrics, Trajectory, WindowLoads, CURVE_STEP_S, CURVE_WINDOW_S};
 use crate::mocap::{Correction, Trial, TrialInfo};
 use crate::output;
-use crate::tunnel::{Point, TunnelOptions};
+use crate::tunnel::{Clamped, Point, TunnelOptions};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -194,7 +194,7 @@ pub fn loads(
     Ok(windows
         .into_iter()
         .zip(points)
-        .map(|(w, (p, _))| LoadsRow {
+        .map(|(w, Clamped { point: p, .. })| LoadsRow {
             trial_flap_frequency_hz: measured.flap_frequency_between(w.from_s, w.to_s),
             lift_ratio: p.lift_n / w.lift_n,
             trial: w,
