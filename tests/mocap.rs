@@ -478,10 +478,11 @@ fn validate_writes_the_table_and_the_plots() {
     assert_eq!(json["trial"]["correction"], "right");
     // The air loads along the trial: the trial's own, window by window from let-go, and the
     // clamped model's at each window's speed and angle of attack. A glider's lift is near
-    // its weight (the scene's 10.2 g); the model's runs are the tunnel's points.
+    // its weight (the scene's); the model's runs are the tunnel's points.
     let loads = json["loads"].as_array().unwrap();
     assert_eq!(loads.len(), 2, "{loads:?}");
-    let weight = 0.010225 * 9.81;
+    let m = brb::cli::load_model(Path::new("scenes/flight-none.toml"), &[], None).unwrap();
+    let weight = brb::probe::mass(&brb::sim::Simulation::new(&m).unwrap().world) * m.sim.gravity;
     for (k, row) in loads.iter().enumerate() {
         let (trial, model) = (&row["trial"], &row["model"]);
         let from = trial["from_s"].as_f64().unwrap();
