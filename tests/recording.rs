@@ -5,6 +5,7 @@
 mod common;
 
 use brb::output::recording::{self, Recording};
+use brb::output::PALETTE;
 use common::brb_command;
 use re_chunk::Chunk;
 use re_log_types::{LogMsg, StoreKind};
@@ -138,12 +139,14 @@ struct View {
     /// Its `EyeControls3D`: position, look target (in the origin's frame), tracked entity.
     eye: Option<([f32; 3], [f32; 3])>,
     tracking: Vec<String>,
+    /// Its `PlotLegend`'s visibility, where it sets one.
+    legend: Option<bool>,
 }
 
 /// The views of `rec`'s blueprint.
 fn views(rec: &Decoded) -> Vec<View> {
     use rerun::external::re_sdk_types::blueprint::archetypes::{
-        EyeControls3D, ViewBlueprint, ViewContents,
+        EyeControls3D, PlotLegend, ViewBlueprint, ViewContents,
     };
     let empty = Vec::new();
     let at = |path: String| rec.blueprint.get(&path).unwrap_or(&empty);
@@ -170,9 +173,28 @@ fn views(rec: &Decoded) -> Vec<View> {
                 ),
                 eye: position.first().zip(target.first()).map(|(p, t)| (*p, *t)),
                 tracking: strings(eye, EyeControls3D::descriptor_tracking_entity().component),
+                legend: at(format!("{path}/PlotLegend"))
+                    .iter()
+                    .flat_map(|c| {
+                        c.iter_slices::<bool>(PlotLegend::descriptor_visible().component)
+                            .flat_map(|b| b.iter().collect::<Vec<_>>())
+                            .collect::<Vec<_>>()
+                    })
+                    .next_back(),
             }
         })
         .collect()
+}
+
+/// The colour of the robot under `root` (its thorax wall's, drawn in the full colour).
+fn robot_colour(rec: &Decoded, root: &str) -> u32 {
+    let colour = rerun::Boxes3D::descriptor_colors().component;
+    rec.entities[&format!("{root}/thorax/left/wall")].static_values::<u32>(colour)[0]
+}
+
+/// An opaque colour as rerun packs it.
+fn rgba([r, g, b]: [u8; 3]) -> u32 {
+    u32::from_be_bytes([r, g, b, 255])
 }
 
 /// The names a series entity's static `SeriesLines` give it.
@@ -386,7 +408,7 @@ fn a_failed_run_leaves_no_rrd_under_its_final_name() {
     let rows = csv(&dir.join("bench-undulating.partial.csv"))["t_s"].len();
     let rec = read(&dir.join("bench-undulating.partial.rrd"));
     assert_eq!(
-        rec.entities["/plots/flapping/angles/theta_a_left_deg"].rows,
+        rec.entities["/plots/flapping/theta_a/theta_a_left_deg"].rows,
         rows
     );
     assert!(rec.entities["/brb/fuselage"].rows >= 1);
@@ -502,7 +524,7 @@ fn a_free_flight_is_recorded() {
     assert!(
         rec.entities["/world/ground"].has_static(rerun::Boxes3D::descriptor_centers().component)
     );
-    let z = rec.entities["/plots/flight/position/com_z_m"].series::<f64>(scalars());
+    let z = rec.entities["/plots/flight/z/com_z_m"].series::<f64>(scalars());
     assert_eq!(z.len(), rows);
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -539,6 +561,8 @@ fn validate_records_the_trial_beside_the_simulation() {
     let rec = read(&dir.join("validate-flight-undulating.rrd"));
     // It opens on the robot, beside the world view where the trial is.
     check_layout(&views(&rec), &["flight-undulating"], &["/brb".to_string()]);
+    // Alone, the undulating robot keeps the colour it has in a comparison of the three.
+    assert_eq!(robot_colour(&rec, "/brb"), rgba(PALETTE[2]));
     let sim = rec.entities["/brb/fuselage"].series::<[f32; 3]>(translation());
     assert_eq!(sim.len(), cols["t_s"].len());
     let body = &rec.entities["/mocap/body"];
@@ -575,8 +599,7 @@ fn validate_records_the_trial_beside_the_simulation() {
     assert!(rec.entities["/mocap/trajectory"]
         .has_static(rerun::LineStrips3D::descriptor_strips().component));
     // Its attitude series is against the path, unwrapped, as the simulation's.
-    let pitch =
-        rec.entities["/plots/flight/attitude/trial_path_pitch_deg"].series::<f64>(scalars());
+    let pitch = rec.entities["/plots/flight/pitch/trial_path_pitch_deg"].series::<f64>(scalars());
     assert_eq!(pitch.len(), trial.t.len());
     let attitude = trial.attitude();
     for (i, (_, v)) in pitch.iter().enumerate() {
@@ -612,11 +635,18 @@ fn compare_records_each_trial_beside_its_robot() {
             assert!(d.entities.contains_key(&path), "{path} missing");
         }
         assert!(d.entities[&format!("/{name}/mocap/body")].rows > 100);
-        let series = format!("/plots/flight/position/{name}_trial_z_m");
+        let series = format!("/plots/flight/z/{name}_trial_com_z_m");
         assert!(d.entities.contains_key(&series), "{series} missing");
         // Named after its scene as written (a scene name may hold `_`).
         let label = series_names(&d.entities[&series]);
-        assert_eq!(label, [format!("{name} trial z_m")]);
+        assert_eq!(label, [format!("{name} trial com_z_m")]);
+        // Its robot in its configuration's colour, the trial in that colour's tint.
+        let want = if name == "flight-fixed" { 1 } else { 2 };
+        let [r, g, b] = PALETTE[want];
+        assert_eq!(robot_colour(&d, &format!("/{name}/brb")), rgba([r, g, b]));
+        let line = rerun::SeriesLines::descriptor_colors().component;
+        let tint = [r, g, b].map(|c| c / 2 + 128);
+        assert_eq!(d.entities[&series].static_values::<u32>(line), [rgba(tint)]);
     }
     assert!(!d.entities.contains_key("/mocap/body"));
     let _ = std::fs::remove_dir_all(&dir);
@@ -650,9 +680,9 @@ fn a_trial_series_is_named_after_its_scene() {
     rec.log_trial(0, &trial, [0.0; 3], 0.25).unwrap();
     rec.finish(None).unwrap();
     let d = read(&path);
-    let series = &d.entities["/plots/flight/position/my_fixed_trial_z_m"];
+    let series = &d.entities["/plots/flight/z/my_fixed_trial_com_z_m"];
     let label = series_names(series);
-    assert_eq!(label, ["my_fixed trial z_m"]);
+    assert_eq!(label, ["my_fixed trial com_z_m"]);
     assert!(d.entities.contains_key("/my_fixed/mocap/body"));
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -700,14 +730,22 @@ fn check_layout(views: &[View], names: &[&str], roots: &[String]) {
     assert!(world[0].contents.contains(&"+ /**".to_string()));
     assert!(world[0].contents.contains(&"- /plots/**".to_string()));
     let plots: Vec<&View> = views.iter().filter(|v| v.class == "TimeSeries").collect();
+    // No legend to cover the curves.
+    for v in &plots {
+        assert_eq!(v.legend, Some(false), "{}: its legend", v.origin);
+    }
     let panels: usize = recording::PLOTS.iter().map(|(_, p)| p.len()).sum();
     assert_eq!(plots.len(), panels);
     for (group, panels) in recording::PLOTS {
-        for (panel, title, _) in *panels {
+        for (panel, title, columns) in *panels {
             let origin = format!("/plots/{group}/{panel}");
             assert!(
                 plots.iter().any(|v| v.origin == origin && v.name == *title),
                 "no plot view on {origin}"
+            );
+            assert!(
+                columns.len() <= 2,
+                "{origin}: a pair at most, named in its title"
             );
         }
     }

@@ -150,19 +150,21 @@ pub fn run(opts: &CompareOptions) -> Result<(Comparison, Vec<RunOutput>), Error>
         .map(|r| Trajectory::of_samples(&r.run.samples))
         .collect();
     let names: Vec<String> = results.iter().map(|r| r.metrics.scene.clone()).collect();
+    let configs: Vec<_> = models.iter().map(|m| m.abdomen.config).collect();
+    let colours = plot::colours(&configs);
     let mut drawn: Vec<Flight> = Vec::new();
     for (i, (name, f)) in names.iter().zip(&flights).enumerate() {
         drawn.push(Flight {
             name,
             flight: f,
-            colour: i,
+            colour: colours[i],
             dashed: false,
         });
         if let Some(t) = trials.get(i) {
             drawn.push(Flight {
                 name: &t.name,
                 flight: &t.flight,
-                colour: i,
+                colour: colours[i],
                 dashed: true,
             });
         }

@@ -176,6 +176,8 @@ struct Target {
     measured: Trajectory,
     metrics: FlightMetrics,
     pitch_deg: Vec<f64>,
+    /// Its plots' colour: its configuration's where its name gives one.
+    colour: usize,
 }
 
 impl Target {
@@ -199,7 +201,8 @@ impl Target {
         ]
         .into_iter()
         .find(|c| c.name() == name);
-        if let (Some(c), false) = (config, fixed) {
+        let config = config.filter(|_| !fixed);
+        if let Some(c) = config {
             sets.push(format!("abdomen.config=\"{}\"", c.name()));
         }
         let (release, sets) = validate::release(file, &whole, &sets, opts.scene_release)?;
@@ -213,6 +216,7 @@ impl Target {
             metrics: measured.metrics(),
             pitch_deg: path_pitch_deg(&measured),
             measured,
+            colour: config.map_or(0, |c| plot::colours(&[c])[0]),
         })
     }
 }
@@ -910,13 +914,13 @@ fn write_outputs(
             Flight {
                 name: "fitted simulation",
                 flight: &sim,
-                colour: 0,
+                colour: t.colour,
                 dashed: false,
             },
             Flight {
                 name: "trial",
                 flight: &t.measured,
-                colour: 0,
+                colour: t.colour,
                 dashed: true,
             },
         ];

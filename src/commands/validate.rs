@@ -198,7 +198,8 @@ pub fn run(opts: &ValidateOptions) -> Result<Validation, Error> {
             .filter_map(|p| p.file_name())
             .map(|n| n.to_string_lossy().into_owned()),
     );
-    write_outputs(&opts.out, report, &sim, &measured)
+    let colour = plot::colours(&[model.abdomen.config])[0];
+    write_outputs(&opts.out, report, &sim, &measured, colour)
 }
 
 /// The release asked for, and the scene overrides `sets` with what gives it: the let-go
@@ -303,19 +304,20 @@ fn write_outputs(
     mut v: Validation,
     sim: &Trajectory,
     measured: &Trajectory,
+    colour: usize,
 ) -> Result<Validation, Error> {
     let prefix = format!("validate-{}", v.scene);
     let flights = [
         Flight {
             name: "simulation",
             flight: sim,
-            colour: 0,
+            colour,
             dashed: false,
         },
         Flight {
             name: "trial",
             flight: measured,
-            colour: 0,
+            colour,
             dashed: true,
         },
     ];

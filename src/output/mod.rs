@@ -12,3 +12,4 @@ pub mod recording;
 pub(crate) mod table;
 
 pub use files::write_atomic;
+pub use plot::{colours, PALETTE};

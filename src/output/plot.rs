@@ -7,6 +7,7 @@
 
 use super::files::write_atomic;
 use crate::analysis::flight::{Trajectory, CURVE_STEP_S, CURVE_WINDOW_S};
+use crate::model::AbdomenConfig;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -151,7 +152,7 @@ impl Chart {
     }
 }
 
-/// Distinct colours (Tableau 10), cycled: the `i`-th configuration's colour in every figure
+/// Distinct colours (Tableau 10), cycled: the colour [`colours`] gives a run in every figure
 /// and in the recordings (`recording.rs`), so that a robot in the viewer and its curves in a
 /// PNG are told apart by the same hue.
 pub const PALETTE: [[u8; 3]; 10] = [
@@ -166,6 +167,35 @@ pub const PALETTE: [[u8; 3]; 10] = [
     [188, 189, 34],
     [23, 190, 207],
 ];
+
+/// [`PALETTE`]'s colours by name, for the titles that stand in for a legend.
+pub const COLOUR_NAMES: [&str; 10] = [
+    "blue", "orange", "green", "red", "purple", "brown", "pink", "grey", "olive", "cyan",
+];
+
+/// Each run's index in [`PALETTE`], the runs being of the abdomen configurations `configs`:
+/// its configuration's (none blue, fixed orange, undulating green) when no two runs share
+/// one, so that a configuration is drawn in one colour by `brb run`, `validate`, `compare`
+/// and `fit`, in the PNGs and in the viewer; its place in the list otherwise (a sweep of one
+/// configuration, two variants of one robot).
+pub fn colours(configs: &[AbdomenConfig]) -> Vec<usize> {
+    let distinct = configs
+        .iter()
+        .enumerate()
+        .all(|(i, c)| !configs[..i].contains(c));
+    if distinct {
+        configs
+            .iter()
+            .map(|c| match c {
+                AbdomenConfig::None => 0,
+                AbdomenConfig::Fixed => 1,
+                AbdomenConfig::Undulating => 2,
+            })
+            .collect()
+    } else {
+        (0..configs.len()).collect()
+    }
+}
 
 fn register_font() -> Result<(), PlotError> {
     static DONE: OnceLock<bool> = OnceLock::new();
@@ -549,6 +579,17 @@ pub fn write_flight_plots(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A configuration keeps its colour alone and among the others, in any order; runs that
+    /// share a configuration are told apart by their place.
+    #[test]
+    fn a_configuration_has_one_colour() {
+        use AbdomenConfig::*;
+        assert_eq!(colours(&[Undulating]), [2]);
+        assert_eq!(colours(&[Fixed, None, Undulating]), [1, 0, 2]);
+        assert_eq!(colours(&[Undulating, Undulating]), [0, 1]);
+        assert_eq!(COLOUR_NAMES.len(), PALETTE.len());
+    }
 
     #[test]
     fn renders_a_png_with_panels_and_gaps() {

@@ -19,7 +19,7 @@
 //! curves have in the PNG figures ([`PALETTE`]).
 
 use super::csv;
-use super::plot::PALETTE;
+use super::plot::{self, COLOUR_NAMES, PALETTE};
 use crate::analysis::Trajectory;
 use crate::model::{frames, AbdomenConfig, Model};
 use crate::rapier::prelude::*;
@@ -27,7 +27,7 @@ use crate::sim::{self, probe, Run, Sample, SimError, Simulation};
 use crate::world::{fuselage, wing, World};
 use rerun::blueprint as bp;
 use rerun::external::re_log_types::LogMsg;
-use rerun::external::re_sdk_types::blueprint::archetypes::{EyeControls3D, LineGrid3D};
+use rerun::external::re_sdk_types::blueprint::archetypes::{EyeControls3D, LineGrid3D, PlotLegend};
 use rerun::{
     Arrows3D, AsComponents, Boxes3D, Capsules3D, LineStrips3D, Mesh3D, Points3D, RecordingStream,
     Scalars, SerializedComponentBatch, SeriesLines, TimeColumn, Transform3D,
@@ -49,24 +49,28 @@ pub const ARROW_M_PER_N: f64 = 10.0;
 const ARROWS: &str = "brb/aero_1cm_per_mN";
 const TIMELINE: &str = "sim_time";
 
-/// A plot panel: its name, its title with the unit, and the CSV columns it shows.
+/// A plot panel: its name, its title with the unit, and the CSV columns it shows: one
+/// quantity, or a left and right pair (the right in a darker shade, [`RIGHT_SHADE`]). The
+/// viewer's legends would cover the curves, so there are none: the title names the
+/// quantity, the configuration is the colour (named in its robot view's title), and a
+/// trial is that colour's tint.
 pub type Panel = (&'static str, &'static str, &'static [&'static str]);
 
-/// The plots: groups of panels, each panel a list of CSV columns sharing a unit.
+/// The shade of a pair's second (right) series.
+pub const RIGHT_SHADE: f32 = 0.6;
+
+/// The plots: groups of panels (one tab each, the panels in a grid of [`GRID_COLUMNS`]).
 pub const PLOTS: &[(&str, &[Panel])] = &[
     (
         "flapping",
         &[
             (
-                "angles",
-                "theta_A, theta_B, theta_C (deg)",
-                &[
-                    "theta_a_left_deg",
-                    "theta_a_right_deg",
-                    "theta_b_deg",
-                    "theta_c_deg",
-                ],
+                "theta_a",
+                "theta_A, left; right darker (deg)",
+                &["theta_a_left_deg", "theta_a_right_deg"],
             ),
+            ("theta_b", "theta_B (deg)", &["theta_b_deg"]),
+            ("theta_c", "theta_C (deg)", &["theta_c_deg"]),
             ("crank", "crank angle (deg)", &["crank_deg"]),
             ("band_turns", "band turns left", &["turns_left"]),
             ("band_torque", "band torque (N m)", &["band_torque_nm"]),
@@ -77,54 +81,90 @@ pub const PLOTS: &[(&str, &[Panel])] = &[
         &[
             ("theta_d", "theta_D (deg)", &["theta_d_deg"]),
             ("slider", "slider rise (mm)", &["slider_mm"]),
-            (
-                "slider_force",
-                "slider forces F1, F2, F3 (N)",
-                &["slider_f1_n", "slider_f2_n", "slider_f3_n"],
-            ),
+            ("slider_f1", "slider force F1 (N)", &["slider_f1_n"]),
+            ("slider_f2", "slider force F2 (N)", &["slider_f2_n"]),
+            ("slider_f3", "slider force F3 (N)", &["slider_f3_n"]),
         ],
     ),
     (
         "forces_and_moments",
         &[
             (
-                "lift_drag",
-                "lift and drag (N)",
-                &["lift_left_n", "lift_right_n", "drag_left_n", "drag_right_n"],
+                "lift",
+                "lift, left; right darker (N)",
+                &["lift_left_n", "lift_right_n"],
             ),
             (
-                "pitching_moments",
-                "pitching moments (N m)",
-                &["m_drag_nm", "m_abdomen_nm", "m_total_nm"],
+                "drag",
+                "drag, left; right darker (N)",
+                &["drag_left_n", "drag_right_n"],
             ),
             (
                 "aoa",
-                "angle of attack at R2 (deg)",
+                "angle of attack at R2, left; right darker (deg)",
                 &["aoa_r2_left_deg", "aoa_r2_right_deg"],
             ),
+            ("m_drag", "pitching moment M_Fdrag (N m)", &["m_drag_nm"]),
+            (
+                "m_abdomen",
+                "pitching moment M_abd (N m)",
+                &["m_abdomen_nm"],
+            ),
+            ("m_total", "pitching moment, total (N m)", &["m_total_nm"]),
         ],
     ),
     (
         "flight",
         &[
+            ("x", "forward position x (m); trial light", &["com_x_m"]),
+            ("y", "lateral position y (m); trial light", &["com_y_m"]),
+            ("z", "height z (m); trial light", &["com_z_m"]),
             (
-                "position",
-                "position (m)",
-                &["com_x_m", "com_y_m", "com_z_m"],
+                "vel_x",
+                "forward velocity (m/s); trial light",
+                &["vel_x_m_s"],
             ),
             (
-                "velocity",
-                "velocity (m/s)",
-                &["vel_x_m_s", "vel_y_m_s", "vel_z_m_s"],
+                "vel_y",
+                "lateral velocity (m/s); trial light",
+                &["vel_y_m_s"],
             ),
             (
-                "attitude",
-                "roll, pitch (nose down +), yaw against the path, unwrapped (deg)",
-                &["path_roll_deg", "path_pitch_deg", "path_yaw_deg"],
+                "vel_z",
+                "vertical velocity (m/s); trial light",
+                &["vel_z_m_s"],
+            ),
+            (
+                "roll",
+                "roll against the path, unwrapped (deg); trial light",
+                &["path_roll_deg"],
+            ),
+            (
+                "pitch",
+                "pitch, nose down +, against the path, unwrapped (deg); trial light",
+                &["path_pitch_deg"],
+            ),
+            (
+                "yaw",
+                "yaw against the path, unwrapped (deg); trial light",
+                &["path_yaw_deg"],
             ),
         ],
     ),
 ];
+
+/// Columns of each tab's grid of panels.
+pub const GRID_COLUMNS: u32 = 3;
+
+/// The group and panel of PLOTS that show the CSV column `name`.
+fn panel_of(name: &str) -> Option<(&'static str, &'static str)> {
+    PLOTS.iter().find_map(|(group, panels)| {
+        panels
+            .iter()
+            .find(|(_, _, columns)| columns.contains(&name))
+            .map(|(panel, _, _)| (*group, *panel))
+    })
+}
 
 /// Where a recording goes.
 #[derive(Debug, Clone, Default)]
@@ -156,6 +196,8 @@ pub struct Recording {
     /// (temporary, final) paths.
     file: Option<(PathBuf, PathBuf)>,
     labels: Vec<String>,
+    /// Each run's colour's index in [`PALETTE`] (`plot::colours`).
+    colours: Vec<usize>,
 }
 
 impl Recording {
@@ -197,13 +239,15 @@ impl Recording {
             }
             labels.push(label);
         }
+        let configs: Vec<AbdomenConfig> = models.iter().map(|m| m.abdomen.config).collect();
         let rec = Recording {
             stream,
             file,
             labels,
+            colours: plot::colours(&configs),
         };
         rec.log_world(models)?;
-        blueprint(&rec.labels, models).send(&rec.stream)?;
+        blueprint(&rec.labels, &rec.colours, models).send(&rec.stream)?;
         Ok(rec)
     }
 
@@ -218,7 +262,7 @@ impl Recording {
             stream: self.stream.clone(),
             prefix: prefix(&self.labels, slot),
             label: several.then(|| label.clone()),
-            colour: colour(slot),
+            colour: colour(self.colours[slot]),
             every: model.sim.record_every as f64 * model.sim.dt,
             next: 0.0,
             parts,
@@ -296,7 +340,7 @@ impl Recording {
             .iter()
             .map(|p| std::array::from_fn(|c| p[c] + shift[c]))
             .collect();
-        let light = tint(colour(slot));
+        let light = tint(colour(self.colours[slot]));
         let path = LineStrips3D::new([pos.iter().map(|p| f32s(*p)).collect::<Vec<_>>()])
             .with_colors([light])
             .with_radii([rerun::Radius::new_ui_points(1.5)]);
@@ -323,31 +367,29 @@ impl Recording {
             .map_err(write_err)?;
         s.send_columns(format!("{root}/body"), [times()], pose)
             .map_err(write_err)?;
-        type TrialPanel<'a> = (&'a str, [&'a str; 3], Vec<[f64; 3]>);
-        let panels: [TrialPanel; 3] = [
-            ("position", ["x_m", "y_m", "z_m"], pos),
+        // Each measured quantity in the panel of the simulated column it is compared with.
+        let attitude: Vec<[f64; 3]> = trial
+            .attitude()
+            .iter()
+            .map(|r| r.map(f64::to_degrees))
+            .collect();
+        let measured: [([&str; 3], &[[f64; 3]]); 3] = [
+            (["com_x_m", "com_y_m", "com_z_m"], &pos),
+            (["vel_x_m_s", "vel_y_m_s", "vel_z_m_s"], &trial.vel),
             (
-                "velocity",
-                ["vel_x_m_s", "vel_y_m_s", "vel_z_m_s"],
-                trial.vel.clone(),
-            ),
-            (
-                "attitude",
                 ["path_roll_deg", "path_pitch_deg", "path_yaw_deg"],
-                trial
-                    .attitude()
-                    .iter()
-                    .map(|r| r.map(f64::to_degrees))
-                    .collect(),
+                &attitude,
             ),
         ];
-        for (panel, names, values) in panels {
+        for (names, values) in measured {
             for (k, name) in names.iter().enumerate() {
-                let entity = format!("plots/flight/{panel}/{tag}trial_{name}");
-                let shade = (90 + 50 * k) as u8;
+                let Some((group, panel)) = panel_of(name) else {
+                    continue;
+                };
+                let entity = format!("plots/{group}/{panel}/{tag}trial_{name}");
                 let style = SeriesLines::new()
                     .with_names([format!("{named}trial {name}")])
-                    .with_colors([rerun::Color::from_rgb(shade, shade, shade)]);
+                    .with_colors([light]);
                 s.log_static(entity.as_str(), &style).map_err(write_err)?;
                 let column = Scalars::new(values.iter().map(|v| v[k]))
                     .columns_of_unit_batches()
@@ -420,9 +462,9 @@ fn prefix(labels: &[String], slot: usize) -> String {
     }
 }
 
-/// The `slot`-th configuration's colour: the PNG figures' (`plot::PALETTE`) for the same index.
-fn colour(slot: usize) -> [u8; 3] {
-    PALETTE[slot % PALETTE.len()]
+/// [`PALETTE`]'s `i`-th colour, cycled: a run's colour in the PNG figures and here.
+fn colour(i: usize) -> [u8; 3] {
+    PALETTE[i % PALETTE.len()]
 }
 
 /// `c` halfway to white: the membranes and a trial's path, apart from the frame and the
@@ -498,25 +540,30 @@ pub fn world_view_name(configurations: usize) -> String {
     }
 }
 
-/// The name of the robot view of configuration `label`.
-pub fn robot_view_name(label: &str) -> String {
-    format!("{label}: in its body frame")
+/// The name of the robot view of configuration `label`, drawn in `PALETTE[colour]`: the
+/// colour named, as it is the plots' only key.
+pub fn robot_view_name(label: &str, colour: usize) -> String {
+    let name = COLOUR_NAMES[colour % COLOUR_NAMES.len()];
+    format!("{label} ({name}): in its body frame")
 }
 
 /// The layout of a recording of the configurations `labels` (the runs of `models`): on top,
 /// one 3D view per configuration in its robot's body frame (its origin the fuselage, so that
 /// the view follows the robot however it flies, with the eye of [`robot_eye`]); below, the
 /// world view with the floor, the paths and the trials beside the plot groups, one tab per
-/// group, each a row of panels with every configuration's series overlaid.
-pub fn blueprint(labels: &[String], models: &[&Model]) -> Layout {
+/// group (the flight's first in free flight), each a grid of panels with every
+/// configuration's series overlaid, without legends (see [`Panel`]). `colours` are the
+/// runs' palette indices, named in their robot views' titles.
+pub fn blueprint(labels: &[String], colours: &[usize], models: &[&Model]) -> Layout {
     let mut properties = Vec::new();
     let mut robots: Vec<bp::ContainerLike> = labels
         .iter()
+        .zip(colours)
         .zip(models)
         .enumerate()
-        .map(|(slot, (label, m))| {
+        .map(|(slot, ((label, colour), m))| {
             let root = format!("/{}brb", prefix(labels, slot));
-            let view: bp::ContainerLike = bp::Spatial3DView::new(robot_view_name(label))
+            let view: bp::ContainerLike = bp::Spatial3DView::new(robot_view_name(label, *colour))
                 .with_origin(format!("{root}/fuselage"))
                 // The centre of mass's path is in world coordinates: in the body frame it would
                 // sweep across the robot. The world view has it.
@@ -551,16 +598,34 @@ pub fn blueprint(labels: &[String], models: &[&Model]) -> Layout {
             eye.as_serialized_batches(),
         ));
     }
-    let groups = PLOTS.iter().map(|(group, panels)| {
-        let views = panels.iter().map(|(panel, title, _)| {
-            bp::TimeSeriesView::new(*title)
+    // A tab shows first: in free flight the flight's, where the trials are.
+    let flying = models.iter().any(|m| !m.fuselage.clamped);
+    let mut order: Vec<&(&str, &[Panel])> = PLOTS.iter().collect();
+    if flying {
+        order.sort_by_key(|(group, _)| *group != "flight");
+    }
+    let mut groups = Vec::new();
+    for (group, panels) in order {
+        let mut views = Vec::new();
+        for (panel, title, _) in *panels {
+            let view: bp::ContainerLike = bp::TimeSeriesView::new(*title)
                 .with_origin(format!("/plots/{group}/{panel}"))
-                .into()
-        });
-        bp::Horizontal::new(views)
-            .with_name(group.replace('_', " "))
-            .into()
-    });
+                .into();
+            if let bp::ContainerLike::View(v) = &view {
+                properties.push((
+                    format!("{}/PlotLegend", v.blueprint_path()),
+                    PlotLegend::new()
+                        .with_visible(false)
+                        .as_serialized_batches(),
+                ));
+            }
+            views.push(view);
+        }
+        let grid = bp::Grid::new(views)
+            .with_grid_columns(GRID_COLUMNS)
+            .with_name(group.replace('_', " "));
+        groups.push(bp::ContainerLike::from(grid));
+    }
     let plots: bp::ContainerLike = bp::Tabs::new(groups).with_name("plots").into();
     // Several robots take the top row, the world view goes beside the plots; one robot
     // shares the top row with the world view, so that neither view is a thin strip.
@@ -874,21 +939,15 @@ impl Recorder {
                     }
                     let mut entity = format!("plots/{group}/{panel}/{name}");
                     let mut series = (*name).to_string();
-                    let colour = match &self.label {
-                        Some(label) => {
-                            entity = format!("{entity}/{label}");
-                            series = format!("{series} {label}");
-                            // Same hue as the robot, a shade per quantity of the panel.
-                            self.shade(1.0 - 0.35 * k as f32 / columns.len() as f32)
-                        }
-                        None => {
-                            let [r, g, b] = colour(k);
-                            rerun::Color::from_rgb(r, g, b)
-                        }
-                    };
+                    if let Some(label) = &self.label {
+                        entity = format!("{entity}/{label}");
+                        series = format!("{series} {label}");
+                    }
+                    // The robot's hue; a pair's right side darker.
+                    let shade = if k == 0 { 1.0 } else { RIGHT_SHADE };
                     let style = SeriesLines::new()
                         .with_names([series])
-                        .with_colors([colour]);
+                        .with_colors([self.shade(shade)]);
                     s.log_static(entity.as_str(), &style).map_err(write_err)?;
                     let column = Scalars::new(values)
                         .columns_of_unit_batches()
