@@ -25,7 +25,9 @@ fn aero_stage(c: &mut Criterion) {
             sim.aero.u_ref > 0.0,
             "U_ref still 0: the wings did not move"
         );
-        g.bench_function(name, |b| b.iter(|| sim.aero.apply(&model, &mut sim.world)));
+        g.bench_function(name, |b| {
+            b.iter(|| sim.aero.apply(&model, &mut sim.world, 0.0))
+        });
         println!(
             "aero_stage/{name}: {} strips per wing, sim.dt_s = {} s",
             model.aero.strips.len(),

@@ -226,7 +226,7 @@ fn reported_wing_loads_are_the_applied_strip_forces() {
         sim.step().unwrap();
     }
     // Once more on the state at hand, so that the bodies' centres of mass are the stage's.
-    sim.aero.apply(&m, &mut sim.world);
+    sim.aero.apply(&m, &mut sim.world, sim.t);
     let bodies = sim.world.bodies();
     let mut on_fuselage = (Vector::ZERO, Vector::ZERO);
     let fus_com = bodies[sim.world.fuselage].center_of_mass();

@@ -217,3 +217,111 @@ fn regime_loads_carry_the_trials_lift() {
     let revolving = mean_ratio("scenes/paper-loads/flight-undulating.toml");
     assert!(revolving > 1.5, "the paper's coefficients: {revolving:.3}");
 }
+
+/// The explicit added mass (`aero.added_mass_translation`) against its hand value. The whole
+/// robot accelerated at a known rate (every body's velocity stepped between two calls of the
+/// stage) meets -sum m_a (n . a) n over every strip, tied or free, with m_a = (pi/4) rho c^2
+/// dr and n the strip's normal (its wing's, or for the tied root the frame's). A wing turned
+/// about its spar root at a known angular acceleration meets -sum m_a n (n . (alpha x rho))
+/// over its free strips, rho from the root to the strip's mid-chord, with no moment about the
+/// root: that moment is the fold's, in the wing's inertia.
+#[test]
+fn explicit_added_mass_is_the_strips_air_times_their_acceleration() {
+    use brb::sim::aero::wing_frame;
+    let m = model(
+        "scenes/regime-loads/flight-undulating.toml",
+        &["aero.added_mass_translation=true"],
+    );
+    let mut sim = brb::sim::Simulation::new(&m).unwrap();
+    let dt = 1e-6;
+    let set = |sim: &mut brb::sim::Simulation, v: &dyn Fn(RigidBodyHandle) -> (Vector, Vector)| {
+        for h in sim.world.bodies.clone() {
+            let (lin, ang) = v(h);
+            let rb = &mut sim.world.physics.bodies[h];
+            rb.set_linvel(lin, false);
+            rb.set_angvel(ang, false);
+        }
+    };
+    let at_rest = |_| (Vector::ZERO, Vector::ZERO);
+    let strips = |sim: &brb::sim::Simulation, i: usize| {
+        let side = sim.world.sides[i];
+        let bodies = sim.world.bodies();
+        let wing = wing_frame(&m.wing, side.sign, bodies[side.wing].rotation());
+        let tie = wing_frame(&m.wing, side.sign, bodies[sim.world.fuselage].rotation());
+        m.aero.strips.iter().map(move |s| {
+            let n = if s.tied { tie.normal } else { wing.normal };
+            let rho = wing.span * s.r + wing.chord * (0.5 * s.chord);
+            (added_mass::strip_mass(RHO, s.chord, s.dr), n, rho, s.tied)
+        })
+    };
+
+    // Heave, surge and sideslip at once.
+    let a = Vector::new(-3.0, 1.0, 20.0);
+    set(&mut sim, &at_rest);
+    sim.aero.apply(&m, &mut sim.world, 0.0);
+    set(&mut sim, &|_| (a * dt, Vector::ZERO));
+    sim.aero.apply(&m, &mut sim.world, dt);
+    let want: Vector = (0..2)
+        .flat_map(|i| strips(&sim, i).collect::<Vec<_>>())
+        .map(|(m_a, n, _, _)| n * (-m_a * n.dot(a)))
+        .sum();
+    let got = sim.aero.added_mass_force;
+    assert!(
+        (got - want).length() < 1e-6 * want.length(),
+        "{got} vs {want}"
+    );
+    // It resists the acceleration, and at most with all 3.4 g of the air (the wings are
+    // built at full upstroke, 50 deg from level, so much less of it here).
+    let air = 2.0 * added_mass::wing_mass(&m.wing, RHO, 0.0);
+    assert!(want.dot(a) < 0.0, "{want}");
+    assert!(want.length() < air * a.length(), "{want}, {air} kg");
+
+    // The left wing alone, turning about its spar root, its root held still.
+    let mut sim = brb::sim::Simulation::new(&m).unwrap();
+    let alpha = Vector::new(150.0, -20.0, 40.0);
+    let side = sim.world.sides[0];
+    let root = sim.world.bodies()[side.wing].translation();
+    let lever = root - sim.world.bodies()[side.wing].center_of_mass();
+    set(&mut sim, &at_rest);
+    sim.aero.apply(&m, &mut sim.world, 0.0);
+    let omega = alpha * dt;
+    set(&mut sim, &|h| {
+        if h == side.wing {
+            (-omega.cross(lever), omega)
+        } else {
+            (Vector::ZERO, Vector::ZERO)
+        }
+    });
+    sim.aero.apply(&m, &mut sim.world, dt);
+    let want: Vector = strips(&sim, 0)
+        .filter(|s| !s.3)
+        .map(|(m_a, n, rho, _)| n * (-m_a * n.dot(alpha.cross(rho))))
+        .sum();
+    let got = sim.aero.added_mass_force;
+    assert!(
+        (got - want).length() < 1e-6 * want.length(),
+        "{got} vs {want}"
+    );
+    // Its moment about the root: the air's on the still-wing blade elements, nothing else.
+    let (f, about_com) = sim.aero.wrenches[0];
+    let about_root = about_com - lever.cross(f);
+    assert!(
+        about_root.length() < 1e-9 * want.length() * m.wing.l6,
+        "{about_root}"
+    );
+}
+
+/// The explicit added mass needs the fold: alone it would be half of one load.
+#[test]
+fn explicit_added_mass_without_the_fold_is_refused() {
+    let out = common::brb([
+        "check",
+        "scenes/regime-loads/flight-undulating.toml",
+        "--set",
+        "aero.added_mass=false",
+        "--set",
+        "aero.added_mass_translation=true",
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", common::stderr(&out));
+    assert!(common::stderr(&out).contains("aero.added_mass_translation"));
+}

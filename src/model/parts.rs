@@ -204,6 +204,8 @@ pub struct AeroParams {
     pub coefficients: CoefficientLaw,
     /// The membrane's added mass folded into each wing's inertia (model/added_mass.rs).
     pub added_mass: bool,
+    /// The rest of it, explicit in the aerodynamics stage (`sim/aero.rs`, `AddedMass`).
+    pub added_mass_translation: bool,
     /// Fixed U_ref of Re, or `None` for the running f l.
     pub u_ref: Option<f64>,
     /// Uniform wind, world frame.

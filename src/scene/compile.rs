@@ -102,6 +102,7 @@ pub fn compile(loaded: &LoadedScene) -> Result<Model, SceneError> {
         centre_of_pressure: s.aero.centre_of_pressure,
         coefficients: s.aero.coefficients,
         added_mass: s.aero.added_mass,
+        added_mass_translation: s.aero.added_mass_translation,
         u_ref: s.aero.u_ref_m_s,
         wind: Vector::from_array(s.aero.wind_m_s),
         lift_scale: s.aero.lift_scale,

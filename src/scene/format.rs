@@ -206,6 +206,10 @@ pub struct Aero {
     /// Blade elements: the membrane's added mass folded into the wings' inertia.
     #[serde(default)]
     pub added_mass: bool,
+    /// Blade elements, with `added_mass`: the rest of the membrane's added mass, explicit: its
+    /// resistance to the wings' translation with the body, and the net force of their rotation.
+    #[serde(default)]
+    pub added_mass_translation: bool,
     /// Reference speed of Re = cbar U_ref / nu. Absent: U_ref = f l from the running stroke
     /// (Eq. 12), the distance the point at R2 travels per cycle times the frequency.
     #[serde(default, skip_serializing_if = "Option::is_none")]

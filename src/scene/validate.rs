@@ -387,6 +387,14 @@ fn aero(s: &LoadedScene) -> Result<(), SceneError> {
     for v in a.wind_m_s {
         finite(s, "aero.wind_m_s", v)?;
     }
+    // Its force at the root stands for the folded rotation's: alone it would be half a load.
+    if a.added_mass_translation && !a.added_mass {
+        return Err(s.error(
+            "aero.added_mass_translation",
+            "needs aero.added_mass = true: it completes the added mass folded into the wings"
+                .to_string(),
+        ));
+    }
     finite(s, "fuselage.dc_mm", s.scene.fuselage.dc_mm)?;
     finite(
         s,

@@ -26,7 +26,8 @@
 //! (the fuselage rod, the band, the abdomen's rod and rings), each piece where it is.
 
 use crate::model::{
-    AeroModel, AoaMode, Carrier, CentreOfPressure, CoefficientLaw, Model, Strip, WingModel,
+    added_mass, AeroModel, AoaMode, Carrier, CentreOfPressure, CoefficientLaw, Model, Strip,
+    WingModel,
 };
 use crate::rapier::prelude::*;
 use crate::world::wing;
@@ -224,6 +225,12 @@ pub struct Stage {
     pub wrenches: Wrenches,
     /// The body drag's total force, world frame (zero without `aero.body_drag`).
     pub body_force: Vector,
+    /// The explicit added mass's total force, world frame (zero without
+    /// `aero.added_mass_translation`).
+    pub added_mass_force: Vector,
+    /// The velocities of the left wing, the right wing and the fuselage at the last `apply`,
+    /// and its time: the accelerations of the explicit added mass.
+    previous: Option<(f64, [(Vector, Vector); 3])>,
 }
 
 /// Force and torque about the centre of mass that the air put on each of
@@ -276,6 +283,8 @@ impl Stage {
             ],
             wrenches: Wrenches::default(),
             body_force: Vector::ZERO,
+            added_mass_force: Vector::ZERO,
+            previous: None,
         }
     }
 
@@ -305,9 +314,9 @@ impl Stage {
         self.cycle_start = Some((t, at));
     }
 
-    /// Computes the air's forces on both wings and adds them to the bodies that carry them
-    /// ([`loaded_bodies`]).
-    pub fn apply(&mut self, m: &Model, world: &mut World) {
+    /// Computes the air's forces on both wings at time `t` and adds them to the bodies that
+    /// carry them ([`loaded_bodies`]).
+    pub fn apply(&mut self, m: &Model, world: &mut World, t: f64) {
         self.loads = [WingLoads::default(); 2];
         self.wrenches = Wrenches::default();
         match m.aero.model {
@@ -317,6 +326,79 @@ impl Stage {
         }
         if !m.aero.body.is_empty() {
             self.apply_body(m, world);
+        }
+        if m.aero.added_mass_translation && m.aero.model == AeroModel::Blade {
+            self.apply_added_mass(m, world, t);
+        }
+    }
+
+    /// The membrane's added mass beyond what the wings' inertia holds (model/added_mass.rs):
+    /// each strip's air, m_a = (pi/4) rho c^2 dr at mid-chord, pushes back with
+    /// -m_a (n . a) n against the acceleration a of its point normal to the plate. The fold
+    /// gives the moment about the spar root of the part of a that the wing's rotation about
+    /// its root makes (alpha x rho); left here are that part's net force, put at the root so
+    /// that its moment stays the fold's, and the whole load of the root's own acceleration
+    /// (the robot's heave and rocking, the thorax's motion), at each strip. The tied root
+    /// strips move with the fuselage and are in no fold: their whole load. The accelerations
+    /// are the last step's (velocity differences): explicit, which is stable because this air
+    /// (3.4 g for both wings) is a fraction of the 12 g robot that its root's motion moves;
+    /// the rotation's, four times the wing's own inertia, stays in the fold, implicit.
+    fn apply_added_mass(&mut self, m: &Model, world: &mut World, t: f64) {
+        let a = &m.aero;
+        let loaded = loaded_bodies(world);
+        let frame = world.frame();
+        let bodies = &world.physics.bodies;
+        let now: [(Vector, Vector); 3] = std::array::from_fn(|k| {
+            let rb = &bodies[loaded[k]];
+            (rb.linvel(), rb.angvel())
+        });
+        self.added_mass_force = Vector::ZERO;
+        let Some((t0, before)) = self.previous.replace((t, now)) else {
+            return;
+        };
+        let dt = t - t0;
+        if dt <= 0.0 {
+            return;
+        }
+        // Body k's angular acceleration, and the acceleration of its material point at p.
+        let alpha = |k: usize| (now[k].1 - before[k].1) / dt;
+        let point = |k: usize, p: Vector| {
+            let r = p - bodies[loaded[k]].center_of_mass();
+            let w = now[k].1;
+            (now[k].0 - before[k].0) / dt + alpha(k).cross(r) + w.cross(w.cross(r))
+        };
+        let fus_rot = *bodies[world.fuselage].rotation();
+        let mut forces: Vec<(usize, Vector, Vector)> = Vec::new();
+        for (i, side) in world.sides.iter().enumerate() {
+            let rb = &bodies[side.wing];
+            let wing = wing_frame(&m.wing, side.sign, rb.rotation());
+            let root = rb.translation();
+            let a_root = point(i, root);
+            let tie = wing_frame(&m.wing, side.sign, &fus_rot);
+            let tie_root = frame.transform_point(wing::spar_root(m, side.sign));
+            let mut net = Vector::ZERO;
+            for s in &a.strips {
+                let m_a = added_mass::strip_mass(a.rho, s.chord, s.dr);
+                if s.tied {
+                    let p = tie_root + tie.span * s.r + tie.chord * (0.5 * s.chord);
+                    let acc = point(2, p);
+                    forces.push((2, p, tie.normal * (-m_a * tie.normal.dot(acc))));
+                } else {
+                    let rho = wing.span * s.r + wing.chord * (0.5 * s.chord);
+                    let n = wing.normal;
+                    forces.push((i, root + rho, n * (-m_a * n.dot(a_root))));
+                    net -= n * (m_a * n.dot(alpha(i).cross(rho)));
+                }
+            }
+            forces.push((i, root, net));
+        }
+        for (slot, p, f) in forces {
+            let body = &mut world.physics.bodies[loaded[slot]];
+            let com = body.center_of_mass();
+            body.add_force_at_point(f, p, true);
+            self.wrenches[slot].0 += f;
+            self.wrenches[slot].1 += (p - com).cross(f);
+            self.added_mass_force += f;
         }
     }
 

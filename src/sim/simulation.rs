@@ -148,7 +148,7 @@ impl<'m> Simulation<'m> {
     fn aerodynamics(&mut self) -> Before {
         let (m, w) = (self.model, &mut self.world);
         let crank_rate = w.crank_rate();
-        self.aero.apply(m, w);
+        self.aero.apply(m, w, self.t);
         let loaded = aero::loaded_bodies(w);
         let velocities = loaded.map(|h| {
             let rb = &w.physics.bodies[h];
