@@ -3,7 +3,8 @@
 //! one step's call: microseconds per step = 1e6 / the throughput line's steps per second; the
 //! real-time factor the stage alone would allow = sim.dt_s x that. `apply` is the flight
 //! scenes' model (Lee et al.'s coefficients scaled), `apply_regime` the regime law's
-//! (scenes/regime-loads/: each strip's flapping share, the blend, body drag).
+//! (scenes/regime-loads/: each strip's flapping share, the blend, body drag), and
+//! `apply_regime_added_mass` that with `aero.added_mass_translation` (the explicit added mass).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::path::Path;
@@ -11,11 +12,17 @@ use std::path::Path;
 fn aero_stage(c: &mut Criterion) {
     let mut g = c.benchmark_group("aero_stage");
     g.throughput(Throughput::Elements(1));
-    for (name, scene) in [
-        ("apply", "scenes/flight-undulating.toml"),
-        ("apply_regime", "scenes/regime-loads/flight-undulating.toml"),
+    let regime = "scenes/regime-loads/flight-undulating.toml";
+    for (name, scene, sets) in [
+        ("apply", "scenes/flight-undulating.toml", &[][..]),
+        ("apply_regime", regime, &[][..]),
+        (
+            "apply_regime_added_mass",
+            regime,
+            &["aero.added_mass_translation=true".to_string()][..],
+        ),
     ] {
-        let loaded = brb::scene::load(Path::new(scene), &[]).unwrap();
+        let loaded = brb::scene::load(Path::new(scene), sets).unwrap();
         let model = brb::scene::compile(&loaded).unwrap();
         let mut sim = brb::sim::Simulation::new(&model).unwrap();
         while sim.t < 0.02 {
@@ -25,8 +32,13 @@ fn aero_stage(c: &mut Criterion) {
             sim.aero.u_ref > 0.0,
             "U_ref still 0: the wings did not move"
         );
+        // Time moves on at each call, so that the explicit added mass has a step to work on.
+        let mut t = sim.t;
         g.bench_function(name, |b| {
-            b.iter(|| sim.aero.apply(&model, &mut sim.world, 0.0))
+            b.iter(|| {
+                t += model.sim.dt;
+                sim.aero.apply(&model, &mut sim.world, t)
+            })
         });
         println!(
             "aero_stage/{name}: {} strips per wing, sim.dt_s = {} s",
