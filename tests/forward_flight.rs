@@ -4,8 +4,9 @@
 mod common;
 
 use brb::model::added_mass;
+use brb::model::plate::plate_normal_cd;
 use brb::rapier::prelude::*;
-use brb::sim::aero::{flapping_share, plate_normal_cd, Coefficients};
+use brb::sim::aero::{flapping_share, Coefficients};
 use common::{model, run};
 
 const RHO: f64 = 1.225;

@@ -5,7 +5,8 @@
 //! The lowest layer: it imports nothing of brb. It owns the compiled parts ([`parts`]), the
 //! runtime choices a scene makes ([`kinds`]), the exact linkage kinematics ([`linkage`]), the
 //! planform ([`planform`]), mass properties ([`inertia`]), the air's added mass on the
-//! membrane ([`added_mass`]) and the frames ([`frames`]). The `scene` layer compiles a scene
+//! membrane ([`added_mass`]), the flat plate of the translating regime ([`plate`]) and the
+//! frames ([`frames`]). The `scene` layer compiles a scene
 //! file into it.
 
 pub mod added_mass;
@@ -15,6 +16,7 @@ pub mod kinds;
 pub mod linkage;
 pub(crate) mod parts;
 pub(crate) mod planform;
+pub mod plate;
 
 pub use kinds::{
     AbdomenConfig, AeroModel, AoaMode, CentreOfPressure, CoefficientLaw, SliderLayout,

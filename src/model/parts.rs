@@ -202,6 +202,9 @@ pub struct AeroParams {
     pub centre_of_pressure: CentreOfPressure,
     /// Revolving-wing coefficients everywhere, or by each strip's flow regime.
     pub coefficients: CoefficientLaw,
+    /// The translating flat plate's normal-force coefficient at 90 deg, at the wing pair's
+    /// aspect ratio (model/plate.rs): the regime law's C_N90.
+    pub plate_cn90: f64,
     /// The membrane's added mass folded into each wing's inertia (model/added_mass.rs).
     pub added_mass: bool,
     /// The rest of it, explicit in the aerodynamics stage (`sim/aero.rs`, `AddedMass`).

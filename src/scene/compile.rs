@@ -7,8 +7,9 @@ use super::error::SceneError;
 use super::format::Scene;
 use super::loaded::LoadedScene;
 use crate::model::{
-    linkage, planform, AbdomenConfig, AbdomenModel, AeroParams, BandModel, BodyElement, Carrier,
-    CrankModel, FlightModel, FuselageModel, Model, SimParams, Strip, ThoraxModel, WingModel,
+    linkage, planform, plate, AbdomenConfig, AbdomenModel, AeroParams, BandModel, BodyElement,
+    Carrier, CrankModel, FlightModel, FuselageModel, Model, SimParams, Strip, ThoraxModel,
+    WingModel,
 };
 use crate::rapier::prelude::Vector;
 
@@ -101,6 +102,7 @@ pub fn compile(loaded: &LoadedScene) -> Result<Model, SceneError> {
         paper_aoa: s.aero.paper_aoa_deg.to_radians(),
         centre_of_pressure: s.aero.centre_of_pressure,
         coefficients: s.aero.coefficients,
+        plate_cn90: plate::plate_normal_cd(plate::pair_aspect_ratio(&wing)),
         added_mass: s.aero.added_mass,
         added_mass_translation: s.aero.added_mass_translation,
         u_ref: s.aero.u_ref_m_s,

@@ -155,28 +155,6 @@ pub fn strip_force(
     }
 }
 
-/// Drag coefficient of a flat plate broadside to the flow (its normal-force coefficient at 90
-/// deg) against its aspect ratio b/h: White, *Fluid Mechanics*, Table 7.3 (rectangular plates
-/// normal to the flow, Re >= 1e4, after Hoerner 1965): 1.18 at 1, 1.2 at 5, 1.3 at 10, 1.5 at
-/// 20, 2.0 for the infinite plate. Linear between the table's rows, and in 1/AR from 20 on.
-pub fn plate_normal_cd(aspect_ratio: f64) -> f64 {
-    const ROWS: [(f64, f64); 4] = [(1.0, 1.18), (5.0, 1.2), (10.0, 1.3), (20.0, 1.5)];
-    const INFINITE: f64 = 2.0;
-    let ar = aspect_ratio.max(ROWS[0].0);
-    if let Some(w) = ROWS.windows(2).find(|w| ar <= w[1].0) {
-        let ((a0, c0), (a1, c1)) = (w[0], w[1]);
-        return c0 + (c1 - c0) * (ar - a0) / (a1 - a0);
-    }
-    let (a_last, c_last) = ROWS[ROWS.len() - 1];
-    INFINITE + (c_last - INFINITE) * a_last / ar
-}
-
-/// The wing pair's aspect ratio as one plate in forward flight: (2 l6)^2 / (2 S), both wings
-/// side by side across the narrow fuselage.
-pub fn pair_aspect_ratio(w: &WingModel) -> f64 {
-    2.0 * w.l6 * w.l6 / w.area
-}
-
 /// The share of a strip's squared air speed that the wing's own motion relative to the
 /// fuselage (flapping and feathering) makes, in [0, 1]: `flap` is that part of the air, `free`
 /// the rest (the wind and the body's motion), both across the span. 1 without a free stream,
@@ -456,7 +434,7 @@ impl Stage {
         let lee = Coefficients::at(self.reynolds(m));
         let revolving = lee.scaled(a.lift_scale, a.drag_scale);
         let plate = (a.coefficients == CoefficientLaw::Regime)
-            .then(|| Coefficients::plate(plate_normal_cd(pair_aspect_ratio(&m.wing)), lee.c_d0));
+            .then(|| Coefficients::plate(a.plate_cn90, lee.c_d0));
         let fixed_alpha = (a.aoa == AoaMode::Paper).then_some(a.paper_aoa);
         let frame = world.frame();
         let loaded = loaded_bodies(world);
