@@ -116,7 +116,7 @@ fn a_linkage_flying_apart_is_stopped() {
 }
 
 /// The largest step the scene allows with one substep of one iteration: the closures come
-/// apart or the energy runs away, within 10 ms.
+/// apart, or the solver makes or destroys energy, within 10 ms.
 #[test]
 fn a_coarse_solver_is_stopped() {
     let d = diverge(
@@ -127,7 +127,11 @@ fn a_coarse_solver_is_stopped() {
     assert!(t < 0.01, "caught at t = {t} s");
     names_one_of(
         &d.stderr,
-        &["drifted", "mechanical energy grew without a source"],
+        &[
+            "drifted",
+            "mechanical energy grew without a source",
+            "mechanical energy fell without a sink",
+        ],
         "sim.dt_s",
     );
 }

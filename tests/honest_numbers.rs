@@ -26,11 +26,16 @@ fn run(scene: &str, duration: &str, out: &Path, json: bool, sets: &[&str]) -> Ou
 }
 
 /// The bench with its abdomen hinge a million times too stiff: the crank turns a fifth of a
-/// turn in half a second.
+/// turn in half a second. A hinge that stiff needs the fine step (at the robot file's 5e-4 s
+/// the energy watch stops the run at 0.4 ms, the spring's energy running away).
 #[test]
 fn a_jammed_bench_is_reported_as_stalled() {
     let dir = common::temp_dir("stalled");
-    let jammed = ["abdomen.hinge_k_mnm_per_rad=1e6"];
+    let jammed = [
+        "abdomen.hinge_k_mnm_per_rad=1e6",
+        "sim.dt_s=5e-5",
+        "sim.max_crank_step_deg=0.2",
+    ];
     let o = run("scenes/bench-undulating.toml", "0.5", &dir, true, &jammed);
     assert_eq!(o.status.code(), Some(3), "{}", common::stderr(&o));
     assert!(

@@ -157,6 +157,8 @@ fn loss_free_energy_balance_converges_with_the_step() {
         "band.turns_wound=1",
         "band.torque_curve=[[0.0, 0.0], [1.0, 0.002]]",
         "sim.duration_s=1.0",
+        // The crank's step is what halves; the longest step stays short enough not to bind.
+        "sim.dt_s=5e-5",
     ];
     let curve_work = 0.5 * 0.002 * std::f64::consts::TAU;
     let steps = [0.04, 0.02, 0.01];

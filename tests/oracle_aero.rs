@@ -269,6 +269,10 @@ fn running_re_in_the_first_cycle_agrees_with_the_oracle() {
 fn release_from_top_dead_centre_agrees_with_the_oracle() {
     let mut l = loaded(Some(1.8));
     l.scene.sim.duration_s = 0.01;
+    // The start's whip, resolved finely (at the robot file's 5e-4 s and 0.5 deg the crank is
+    // 0.57 % ahead at 5 ms).
+    l.scene.sim.dt_s = 5e-5;
+    l.scene.sim.max_crank_step_deg = 0.2;
     let m = brb::scene::compile(&l).unwrap_or_else(|e| panic!("{e}"));
     let r = brb::sim::run(&m).unwrap_or_else(|(_, e)| panic!("{e}"));
     let o = oracle::Oracle::new(&l.scene);

@@ -15,6 +15,11 @@ fn rapier_agrees_with_the_oracle() {
         "band.damping_mnm_s_per_rad=0",
         "wing.feathering=false",
         "sim.duration_s=2.0",
+        // With no loss anywhere the crank's whip off the dead centre at release is handed to
+        // the wings within a fraction of a millisecond: the hardest start, which asks for the
+        // fine step (at the robot file's 5e-4 s and 0.5 deg the watch stops it at 0.7 ms).
+        "sim.dt_s=5e-5",
+        "sim.max_crank_step_deg=0.2",
     ];
     let m = model("scenes/bench-undulating.toml", &sets);
     let r = run(&m);

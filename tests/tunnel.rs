@@ -16,12 +16,16 @@ const SPEED: f64 = 2.6;
 /// top dead centre (maximum upstroke) and the air's load is steady. The dead centre is an
 /// unstable rest under the load: the crank creeps off it (0.007 deg by 0.04 s, 5 deg by
 /// 0.2 s), so the run is short.
-const STILL: [&str; 5] = [
+const STILL: [&str; 7] = [
     "band.turns_wound=0.001",
     "sim.gravity_m_s2=0",
     "wing.feathering=false",
     "aero.u_ref_m_s=2.6",
     "sim.duration_s=0.06",
+    // The wings give a little under the wind's first push; the fine step lets them settle
+    // to within the 0.1 % asked (at 5e-4 s: 0.16 % at -10 deg).
+    "sim.dt_s=5e-5",
+    "sim.max_crank_step_deg=0.2",
 ];
 
 /// Eqs. (13)-(14), (19)-(20) on each strip of a flat wing held still in the wind U(-cos a, 0,

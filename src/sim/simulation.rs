@@ -17,6 +17,12 @@ use crate::model::Model;
 use crate::rapier::prelude::*;
 use crate::world::{crank, World};
 
+/// How much longer than the last a step may be. Released at rest at a dead centre, the crank's
+/// predicted step can jump from a sliver to `sim.dt_s` in one go just before the whip reaches
+/// the wings, and the loop closures lose energy over that long step (docs/accuracy.md); a
+/// step no more than twice the last follows the crank up instead.
+pub const MAX_STEP_GROWTH: f64 = 2.0;
+
 /// A running simulation: the immutable model, the world, and the integrals the stages keep.
 pub struct Simulation<'m> {
     pub model: &'m Model,
@@ -30,6 +36,8 @@ pub struct Simulation<'m> {
     band_torque: f64,
     /// The crank's angular acceleration over the last step, rad/s^2, for the next step's size.
     crank_acceleration: f64,
+    /// The last step's length, for [`MAX_STEP_GROWTH`].
+    last_dt: f64,
     pub aero: aero::Stage,
     theta_a: [f64; 2],
     /// The turning points of the mean theta_A, found at full step resolution.
@@ -84,6 +92,7 @@ impl<'m> Simulation<'m> {
             work: Work::default(),
             band_torque: 0.0,
             crank_acceleration: 0.0,
+            last_dt: 0.0,
             aero: aero::Stage::new(model),
             theta_a: [0.0; 2],
             turning: TurningPoints::new(TURNING_BAND, 0.0),
@@ -178,8 +187,9 @@ impl<'m> Simulation<'m> {
 
     /// The step, shortened while the crank whips through a dead centre: at most
     /// `max_crank_step` of crank turn, predicted from its rate and its acceleration over the
-    /// last step (at the first, the band's torque on the crank alone). The last step ends the
-    /// run on time, taking in a sliver shorter than the shortest step.
+    /// last step (at the first, the band's torque on the crank alone), and at most
+    /// [`MAX_STEP_GROWTH`] times the last step. The last step ends the run on time, taking in
+    /// a sliver shorter than the shortest step.
     fn step_size(&self, crank_rate: f64) -> f64 {
         let m = self.model;
         let shortest = m.sim.dt * 1e-3;
@@ -195,7 +205,10 @@ impl<'m> Simulation<'m> {
         } else {
             turn / rate.max(1e-12)
         };
-        let dt = dt.clamp(shortest, m.sim.dt);
+        let mut dt = dt.clamp(shortest, m.sim.dt);
+        if self.steps > 0 {
+            dt = dt.min(MAX_STEP_GROWTH * self.last_dt);
+        }
         let remaining = m.sim.duration - self.t;
         if remaining - dt < shortest {
             remaining.max(shortest)
@@ -209,6 +222,7 @@ impl<'m> Simulation<'m> {
         let physics = &mut self.world.physics;
         physics.integration_parameters.dt = dt;
         physics.step();
+        self.last_dt = dt;
         self.t += dt;
         self.steps += 1;
     }
