@@ -23,7 +23,9 @@
 //! The air acts on the wings and, through the hindwing's tie (`wing.hindwing_tie`: the root
 //! strips inside the tied inner edge keep the wing's rest pose on the frame), on the
 //! fuselage. With `aero.body_drag`, crossflow drag also acts on the body's slender parts
-//! (the fuselage rod, the band, the abdomen's rod and rings), each piece where it is.
+//! (the fuselage rod, the band, the abdomen's rod and rings), each piece where it is. With
+//! `aero.added_mass_translation`, the membrane's added mass that the wings' inertia does not
+//! hold acts explicitly ([`Stage::apply`], `apply_added_mass`).
 
 use crate::model::{
     added_mass, AeroModel, AoaMode, Carrier, CentreOfPressure, CoefficientLaw, Model, Strip,
