@@ -216,7 +216,7 @@ impl Target {
             metrics: measured.metrics(),
             pitch_deg: path_pitch_deg(&measured),
             measured,
-            colour: config.map_or(0, |c| plot::colours(&[c])[0]),
+            colour: config.map_or(0, plot::colour_of),
         })
     }
 }

@@ -198,7 +198,7 @@ pub fn run(opts: &ValidateOptions) -> Result<Validation, Error> {
             .filter_map(|p| p.file_name())
             .map(|n| n.to_string_lossy().into_owned()),
     );
-    let colour = plot::colours(&[model.abdomen.config])[0];
+    let colour = plot::colour_of(model.abdomen.config);
     write_outputs(&opts.out, report, &sim, &measured, colour)
 }
 

@@ -207,7 +207,7 @@ pub struct AeroParams {
     pub plate_cn90: f64,
     /// The membrane's added mass folded into each wing's inertia (model/added_mass.rs).
     pub added_mass: bool,
-    /// The rest of it, explicit in the aerodynamics stage (`sim/aero.rs`, `AddedMass`).
+    /// The rest of it, explicit in the aerodynamics stage (`sim/aero.rs`, `apply_added_mass`).
     pub added_mass_translation: bool,
     /// Fixed U_ref of Re, or `None` for the running f l.
     pub u_ref: Option<f64>,

@@ -184,16 +184,19 @@ pub fn colours(configs: &[AbdomenConfig]) -> Vec<usize> {
         .enumerate()
         .all(|(i, c)| !configs[..i].contains(c));
     if distinct {
-        configs
-            .iter()
-            .map(|c| match c {
-                AbdomenConfig::None => 0,
-                AbdomenConfig::Fixed => 1,
-                AbdomenConfig::Undulating => 2,
-            })
-            .collect()
+        configs.iter().map(|c| colour_of(*c)).collect()
     } else {
         (0..configs.len()).collect()
+    }
+}
+
+/// The configuration's own index in [`PALETTE`]: a run alone, or among runs of other
+/// configurations ([`colours`]).
+pub fn colour_of(config: AbdomenConfig) -> usize {
+    match config {
+        AbdomenConfig::None => 0,
+        AbdomenConfig::Fixed => 1,
+        AbdomenConfig::Undulating => 2,
     }
 }
 

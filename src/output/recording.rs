@@ -569,20 +569,10 @@ pub fn blueprint(labels: &[String], colours: &[usize], models: &[&Model]) -> Lay
                 // sweep across the robot. The world view has it.
                 .with_contents([format!("+ {root}/**"), format!("- {root}/com_trajectory")])
                 .into();
-            if let bp::ContainerLike::View(v) = &view {
-                let path = v.blueprint_path();
-                properties.push((
-                    format!("{path}/EyeControls3D"),
-                    robot_eye(m).as_serialized_batches(),
-                ));
-                // A grid in the body's x-y plane would cut through the mechanism.
-                properties.push((
-                    format!("{path}/LineGrid3D"),
-                    LineGrid3D::new()
-                        .with_visible(false)
-                        .as_serialized_batches(),
-                ));
-            }
+            property(&mut properties, &view, "EyeControls3D", &robot_eye(m));
+            // A grid in the body's x-y plane would cut through the mechanism.
+            let no_grid = LineGrid3D::new().with_visible(false);
+            property(&mut properties, &view, "LineGrid3D", &no_grid);
             view
         })
         .collect();
@@ -590,13 +580,8 @@ pub fn blueprint(labels: &[String], colours: &[usize], models: &[&Model]) -> Lay
         .with_origin("/")
         .with_contents(["+ /**", "- /plots/**"])
         .into();
-    if let (bp::ContainerLike::View(v), Some(eye)) =
-        (&world, models.first().and_then(|m| world_eye(m)))
-    {
-        properties.push((
-            format!("{}/EyeControls3D", v.blueprint_path()),
-            eye.as_serialized_batches(),
-        ));
+    if let Some(eye) = models.first().and_then(|m| world_eye(m)) {
+        property(&mut properties, &world, "EyeControls3D", &eye);
     }
     // A tab shows first: in free flight the flight's, where the trials are.
     let flying = models.iter().any(|m| !m.fuselage.clamped);
@@ -611,14 +596,8 @@ pub fn blueprint(labels: &[String], colours: &[usize], models: &[&Model]) -> Lay
             let view: bp::ContainerLike = bp::TimeSeriesView::new(*title)
                 .with_origin(format!("/plots/{group}/{panel}"))
                 .into();
-            if let bp::ContainerLike::View(v) = &view {
-                properties.push((
-                    format!("{}/PlotLegend", v.blueprint_path()),
-                    PlotLegend::new()
-                        .with_visible(false)
-                        .as_serialized_batches(),
-                ));
-            }
+            let no_legend = PlotLegend::new().with_visible(false);
+            property(&mut properties, &view, "PlotLegend", &no_legend);
             views.push(view);
         }
         let grid = bp::Grid::new(views)
@@ -652,6 +631,22 @@ pub fn blueprint(labels: &[String], colours: &[usize], models: &[&Model]) -> Lay
     Layout {
         blueprint,
         properties,
+    }
+}
+
+/// Adds `archetype` to `properties` as the property `name` of `view` (at `view/ID/NAME` in
+/// the blueprint's store, [`Layout`]).
+fn property(
+    properties: &mut Vec<(String, Vec<SerializedComponentBatch>)>,
+    view: &bp::ContainerLike,
+    name: &str,
+    archetype: &dyn AsComponents,
+) {
+    if let bp::ContainerLike::View(v) = view {
+        properties.push((
+            format!("{}/{name}", v.blueprint_path()),
+            archetype.as_serialized_batches(),
+        ));
     }
 }
 

@@ -353,21 +353,20 @@ impl Stage {
             let rb = &bodies[side.wing];
             let wing = wing_frame(&m.wing, side.sign, rb.rotation());
             let root = rb.translation();
-            let a_root = point(i, root);
-            let tie = wing_frame(&m.wing, side.sign, &fus_rot);
-            let tie_root = frame.transform_point(wing::spar_root(m, side.sign));
+            let (a_root, alpha_wing) = (point(i, root), alpha(i));
+            let (tie, tie_root) = tie_frame(m, &frame, &fus_rot, side.sign);
             let mut net = Vector::ZERO;
             for s in &a.strips {
                 let m_a = added_mass::strip_mass(a.rho, s.chord, s.dr);
                 if s.tied {
-                    let p = tie_root + tie.span * s.r + tie.chord * (0.5 * s.chord);
+                    let p = chord_point(tie_root, &tie, s, 0.5);
                     let acc = point(2, p);
                     forces.push((2, p, tie.normal * (-m_a * tie.normal.dot(acc))));
                 } else {
-                    let rho = wing.span * s.r + wing.chord * (0.5 * s.chord);
+                    let rho = chord_point(Vector::ZERO, &wing, s, 0.5);
                     let n = wing.normal;
                     forces.push((i, root + rho, n * (-m_a * n.dot(a_root))));
-                    net -= n * (m_a * n.dot(alpha(i).cross(rho)));
+                    net -= n * (m_a * n.dot(alpha_wing.cross(rho)));
                 }
             }
             forces.push((i, root, net));
@@ -449,10 +448,7 @@ impl Stage {
             let rb = &bodies[side.wing];
             let wing = wing_frame(&m.wing, side.sign, rb.rotation());
             let origin = rb.translation();
-            // The tied root keeps the wing's rest pose on the frame (flapped and feathered by
-            // nothing), so it sees the air as the fuselage moves through it.
-            let tie = wing_frame(&m.wing, side.sign, fus.rotation());
-            let tie_origin = frame.transform_point(wing::spar_root(m, side.sign));
+            let (tie, tie_origin) = tie_frame(m, &frame, fus.rotation(), side.sign);
             let mut loads = WingLoads::default();
             for (strip, out) in a.strips.iter().zip(self.strips[i].iter_mut()) {
                 let (body, f_frame, o) = if strip.tied {
@@ -554,5 +550,20 @@ pub fn centre_of_pressure_aft_of_quarter_chord(cp: CentreOfPressure, alpha: f64,
 
 /// A strip's quarter-chord point: the spar is the leading edge.
 fn quarter_chord(origin: Vector, f: &StripFrame, s: &Strip) -> Vector {
-    origin + f.span * s.r + f.chord * (0.25 * s.chord)
+    chord_point(origin, f, s, 0.25)
+}
+
+/// The point of a strip `fraction` of its chord behind the spar (its leading edge).
+fn chord_point(origin: Vector, f: &StripFrame, s: &Strip, fraction: f64) -> Vector {
+    origin + f.span * s.r + f.chord * (fraction * s.chord)
+}
+
+/// The frame and origin of side `sign`'s tied root: the wing's rest pose on the fuselage
+/// (flapped and feathered by nothing, so it sees the air as the fuselage moves through it),
+/// its origin the spar root on the frame at `frame`, the fuselage turned by `fus_rot`.
+fn tie_frame(m: &Model, frame: &Pose, fus_rot: &Rotation, sign: f64) -> (StripFrame, Vector) {
+    (
+        wing_frame(&m.wing, sign, fus_rot),
+        frame.transform_point(wing::spar_root(m, sign)),
+    )
 }
