@@ -2,9 +2,10 @@
 //! flight 20 ms after release, so that the wings move and U_ref is running. One iteration is
 //! one step's call: microseconds per step = 1e6 / the throughput line's steps per second; the
 //! real-time factor the stage alone would allow = sim.dt_s x that. `apply` is the flight
-//! scenes' model (Lee et al.'s coefficients scaled), `apply_regime` the regime law's
-//! (scenes/regime-loads/: each strip's flapping share, the blend, body drag), and
-//! `apply_regime_added_mass` that with `aero.added_mass_translation` (the explicit added mass).
+//! scenes' model (scenes/regime-loads.toml: each strip's flapping share, the blend, the
+//! membrane's give, body drag), `apply_added_mass` that with `aero.added_mass_translation`
+//! (the explicit added mass), and `apply_fitted` the single factor's
+//! (scenes/fitted-loads/: Lee et al.'s coefficients scaled, a rigid membrane).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::path::Path;
@@ -12,14 +13,18 @@ use std::path::Path;
 fn aero_stage(c: &mut Criterion) {
     let mut g = c.benchmark_group("aero_stage");
     g.throughput(Throughput::Elements(1));
-    let regime = "scenes/regime-loads/flight-undulating.toml";
+    let flight = "scenes/flight-undulating.toml";
     for (name, scene, sets) in [
-        ("apply", "scenes/flight-undulating.toml", &[][..]),
-        ("apply_regime", regime, &[][..]),
+        ("apply", flight, &[][..]),
         (
-            "apply_regime_added_mass",
-            regime,
+            "apply_added_mass",
+            flight,
             &["aero.added_mass_translation=true".to_string()][..],
+        ),
+        (
+            "apply_fitted",
+            "scenes/fitted-loads/flight-undulating.toml",
+            &[][..],
         ),
     ] {
         let loaded = brb::scene::load(Path::new(scene), sets).unwrap();

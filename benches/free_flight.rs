@@ -1,7 +1,7 @@
 //! One simulated second of free flight (flight-undulating, from release), on one core: the
-//! run alone, and the run recorded to an `.rrd` file as `brb run` does by default; and half a
-//! second of the regime-law flight (scenes/regime-loads/, which reaches the floor in under a
-//! second from the scene's release), alone.
+//! run alone, and the run recorded to an `.rrd` file as `brb run` does by default; and the
+//! same second with the single fitted factor's loads (scenes/fitted-loads/, a rigid membrane:
+//! the flight scenes before the coefficients by regime), alone.
 //! Criterion's throughput line reads in steps per second: microseconds per step = 1e6 / that;
 //! the real-time factor = 1 s / the time per iteration.
 
@@ -39,8 +39,8 @@ fn free_flight(c: &mut Criterion) {
     g.finish();
     let _ = std::fs::remove_file(&path);
 
-    let regime = flight_model("scenes/regime-loads/flight-undulating.toml", REGIME_S);
-    let steps = brb::sim::run(&regime).map_err(|(_, e)| e).unwrap();
+    let fitted = flight_model("scenes/fitted-loads/flight-undulating.toml", FLIGHT_S);
+    let steps = brb::sim::run(&fitted).map_err(|(_, e)| e).unwrap();
     assert!(
         steps.end.is_none(),
         "the flight ended early: {:?}",
@@ -49,13 +49,11 @@ fn free_flight(c: &mut Criterion) {
     let mut g = c.benchmark_group("free_flight");
     g.sample_size(10);
     g.throughput(Throughput::Elements(steps.steps as u64));
-    g.bench_function("regime_0.5s", |b| {
-        b.iter(|| brb::sim::run(&regime).map_err(|(_, e)| e).unwrap())
+    g.bench_function("fitted_1s", |b| {
+        b.iter(|| brb::sim::run(&fitted).map_err(|(_, e)| e).unwrap())
     });
     g.finish();
 }
-
-const REGIME_S: f64 = 0.5;
 
 fn flight_model(scene: &str, duration: f64) -> brb::model::Model {
     let loaded =

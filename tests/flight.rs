@@ -51,6 +51,7 @@ const RAW: &str = "sim.conserve_momentum=false";
 fn momentum_drift(sets: &[&str]) -> (f64, f64, Vector) {
     let mut all = vec![
         "aero.model=none",
+        "aero.body_drag=false",
         "sim.gravity_m_s2=0",
         "sim.duration_s=0.2",
     ];
@@ -140,6 +141,7 @@ fn passive_robot_falls_at_g_until_it_touches_the_floor() {
         FLIGHT,
         &[
             "aero.model=none",
+            "aero.body_drag=false",
             "band.turns_wound=0",
             "wing.feathering=false",
             "sim.dt_s=5e-5",

@@ -1,12 +1,12 @@
 //! Forward-flight aerodynamics: the regime law's two limits, the flat plate it tends to, the
-//! bench unchanged under it, and the membrane's added mass.
+//! bench unchanged under it, the membrane's added mass and its give.
 
 mod common;
 
 use brb::model::added_mass;
 use brb::model::plate::plate_normal_cd;
 use brb::rapier::prelude::*;
-use brb::sim::aero::{flapping_share, Coefficients};
+use brb::sim::aero::{flapping_share, give, strip_force, Coefficients, StripForce, StripFrame};
 use common::{model, run};
 
 const RHO: f64 = 1.225;
@@ -210,7 +210,7 @@ fn regime_loads_carry_the_trials_lift() {
             .collect();
         ratios.iter().sum::<f64>() / ratios.len() as f64
     };
-    let regime = mean_ratio("scenes/regime-loads/flight-undulating.toml");
+    let regime = mean_ratio("scenes/flight-undulating.toml");
     assert!(
         (0.8..1.2).contains(&regime),
         "model / trial lift {regime:.3}"
@@ -230,7 +230,7 @@ fn regime_loads_carry_the_trials_lift() {
 fn explicit_added_mass_is_the_strips_air_times_their_acceleration() {
     use brb::sim::aero::wing_frame;
     let m = model(
-        "scenes/regime-loads/flight-undulating.toml",
+        "scenes/flight-undulating.toml",
         &["aero.added_mass_translation=true"],
     );
     let mut sim = brb::sim::Simulation::new(&m).unwrap();
@@ -317,7 +317,7 @@ fn explicit_added_mass_is_the_strips_air_times_their_acceleration() {
 fn explicit_added_mass_without_the_fold_is_refused() {
     let out = common::brb([
         "check",
-        "scenes/regime-loads/flight-undulating.toml",
+        "scenes/flight-undulating.toml",
         "--set",
         "aero.added_mass=false",
         "--set",
@@ -325,4 +325,133 @@ fn explicit_added_mass_without_the_fold_is_refused() {
     ]);
     assert_eq!(out.status.code(), Some(2), "{}", common::stderr(&out));
     assert!(common::stderr(&out).contains("aero.added_mass_translation"));
+}
+
+/// The membrane's give on one strip against its hand value. A separated flat plate with its
+/// force at the quarter chord has the moment (c/4) q A (C_N90 + C_D0) sin(alpha - delta) about
+/// its spar when it twists by delta (the normal part of Eqs. (19)-(20)'s plate form), so the
+/// twist solves k delta = that moment: found here by bisection, independently of the stage's
+/// Illinois search, for air meeting the chord at 20, 45 and 70 deg from either side. Stiffer
+/// membranes twist less, a very stiff one not at all, and the twisted strip's angle of attack
+/// is the rigid one less the twist.
+#[test]
+fn membrane_twist_balances_the_strips_moment() {
+    let (chord, area) = (0.06, 0.06 * 0.005);
+    let c = Coefficients::plate(1.2, 0.02);
+    let f = StripFrame {
+        span: Vector::Y,
+        chord: -Vector::X,
+        normal: Vector::Z,
+    };
+    let spar = Vector::new(0.01, 0.05, 0.0);
+    let load = |air: Vector| {
+        move |fr: &StripFrame| {
+            let mut out = strip_force(air, fr, area, RHO, &c, None);
+            out.point = spar + fr.chord * (0.25 * chord);
+            out
+        }
+    };
+    for (deg, side) in [(20.0f64, 1.0), (45.0, -1.0), (70.0, 1.0)] {
+        let a = deg.to_radians();
+        // Air 3 m/s from ahead of the leading edge, `side` of the membrane.
+        let air = (-Vector::X * a.cos() + Vector::Z * (side * a.sin())) * -3.0;
+        let air = -air;
+        let q = 0.5 * RHO * 9.0 * area;
+        let moment = |d: f64| 0.25 * chord * q * (1.2 + 0.02) * (a - d).sin();
+        let mut last = 0.0;
+        for k in [2e-4, 1e-3, 5e-3] {
+            let (mut lo, mut hi) = (0.0, a);
+            for _ in 0..100 {
+                let mid = 0.5 * (lo + hi);
+                if moment(mid) > k * mid {
+                    lo = mid
+                } else {
+                    hi = mid
+                }
+            }
+            let rigid = load(air)(&f);
+            let twisted: StripForce = give(&f, spar, k, load(air));
+            assert!(
+                (twisted.twist - lo).abs() < 1e-5,
+                "{deg} deg, k {k}: twist {} against {lo}",
+                twisted.twist
+            );
+            assert!((twisted.alpha - (rigid.alpha - twisted.twist)).abs() < 1e-9);
+            assert!((rigid.alpha - a).abs() < 1e-12);
+            assert!(last == 0.0 || twisted.twist < last, "stiffer twists less");
+            last = twisted.twist;
+            let force = (twisted.drag + twisted.lift).length();
+            assert!(
+                force < (rigid.drag + rigid.lift).length(),
+                "the give unloads the strip"
+            );
+        }
+        let stiff = give(&f, spar, 1e6, load(air));
+        assert!(stiff.twist < 1e-6, "{}", stiff.twist);
+    }
+    // Air meeting the trailing edge first at 30 deg: the give turns the chord through the
+    // broadside, and where it stops the spring holds the air's moment.
+    let a = 30f64.to_radians();
+    let air = (Vector::X * a.cos() + Vector::Z * a.sin()) * 3.0;
+    let k = 1e-3;
+    let twisted = give(&f, spar, k, load(air));
+    let moment = (twisted.point - spar)
+        .cross(twisted.drag + twisted.lift)
+        .dot(f.chord.cross(f.normal));
+    assert!(twisted.twist > 0.0 && twisted.twist < std::f64::consts::PI - a);
+    assert!(
+        (moment - k * twisted.twist).abs() < 1e-3 * moment.abs(),
+        "{moment} against {}",
+        k * twisted.twist
+    );
+}
+
+/// A bench with the membrane's give keeps its energy balance (the watch runs every step),
+/// its wings the mirror of each other, and meets the air at a smaller angle than the rigid
+/// wing: the give is a load, not a source of energy.
+#[test]
+fn bench_with_give_balances_and_stays_symmetric() {
+    let fine = [
+        "sim.duration_s=0.4",
+        "sim.dt_s=5e-5",
+        "sim.max_crank_step_deg=0.2",
+    ];
+    let rigid = run(&model("scenes/bench-fixed.toml", &fine));
+    let mut sets = fine.to_vec();
+    sets.push("wing.membrane_k_mnm_per_rad_m=100");
+    let given = run(&model("scenes/bench-fixed.toml", &sets));
+    let mid_aoa = |r: &brb::sim::Run| {
+        let s: Vec<f64> = r
+            .samples
+            .iter()
+            .filter(|s| s.t > 0.2 && s.lift_n[0] > 0.02)
+            .map(|s| s.aoa_r2[0])
+            .collect();
+        s.iter().sum::<f64>() / s.len() as f64
+    };
+    assert!(
+        mid_aoa(&given) < mid_aoa(&rigid) - 5f64.to_radians(),
+        "{} against {}",
+        mid_aoa(&given).to_degrees(),
+        mid_aoa(&rigid).to_degrees()
+    );
+    // Mirror images to the solver's own asymmetry: the give adds none of its own.
+    let asymmetry = |r: &brb::sim::Run| {
+        let peak = r.samples.iter().map(|s| s.lift_n[0]).fold(0.0, f64::max);
+        let most = |f: &dyn Fn(&brb::sim::probe::Sample) -> f64| {
+            r.samples.iter().map(f).fold(0.0, f64::max)
+        };
+        (
+            most(&|s| (s.theta_a[0] - s.theta_a[1]).abs()),
+            most(&|s| (s.lift_n[0] - s.lift_n[1]).abs()) / peak,
+        )
+    };
+    let (stroke, lift) = asymmetry(&given);
+    let (stroke_rigid, lift_rigid) = asymmetry(&rigid);
+    println!("asymmetry: stroke {stroke:.2e} rad (rigid {stroke_rigid:.2e}), lift {lift:.2e} of the peak (rigid {lift_rigid:.2e})");
+    assert!(
+        stroke < 1e-4 && stroke < 3.0 * stroke_rigid.max(1e-6),
+        "{stroke}"
+    );
+    assert!(lift < 1e-2 && lift < 3.0 * lift_rigid.max(1e-4), "{lift}");
 }

@@ -76,6 +76,9 @@ pub struct WingModel {
     /// The hindwing's inner edge is tied to the frame: the root strips up to `tie_span`
     /// move with the fuselage, not with the wing.
     pub hindwing_tie: bool,
+    /// The membrane's torsional stiffness about the spar per metre of span, N m/rad per m
+    /// (`None`: rigid).
+    pub membrane_k: Option<f64>,
     /// Span of the tied inner edge, l7 sin Phi.
     pub tie_span: f64,
     /// Chordwise centre of mass behind the spar.

@@ -7,9 +7,9 @@ use super::error::SceneError;
 use super::format::Scene;
 use super::loaded::LoadedScene;
 use crate::model::{
-    linkage, planform, plate, AbdomenConfig, AbdomenModel, AeroParams, BandModel, BodyElement,
-    Carrier, CrankModel, FlightModel, FuselageModel, Model, SimParams, Strip, ThoraxModel,
-    WingModel,
+    linkage, planform, plate, AbdomenConfig, AbdomenModel, AeroModel, AeroParams, BandModel,
+    BodyElement, Carrier, CrankModel, FlightModel, FuselageModel, Model, SimParams, Strip,
+    ThoraxModel, WingModel,
 };
 use crate::rapier::prelude::Vector;
 
@@ -103,7 +103,8 @@ pub fn compile(loaded: &LoadedScene) -> Result<Model, SceneError> {
         centre_of_pressure: s.aero.centre_of_pressure,
         coefficients: s.aero.coefficients,
         plate_cn90: plate::plate_normal_cd(plate::pair_aspect_ratio(&wing)),
-        added_mass: s.aero.added_mass,
+        // Without the blade elements' air (`aero.model`) the membrane carries none.
+        added_mass: s.aero.added_mass && s.aero.model == AeroModel::Blade,
         added_mass_translation: s.aero.added_mass_translation,
         u_ref: s.aero.u_ref_m_s,
         wind: Vector::from_array(s.aero.wind_m_s),
@@ -212,6 +213,7 @@ fn compile_wing(loaded: &LoadedScene) -> Result<WingModel, SceneError> {
         feathering: w.feathering,
         feather_k: w.feather_k_mnm_per_rad * MNM,
         hindwing_tie: w.hindwing_tie,
+        membrane_k: w.membrane_k_mnm_per_rad_m.map(|k| k * MNM),
         tie_span: l7 * phi.sin(),
         com_chord: m_mem * s_mem / m1,
         i_ss: m_mem * ss_mem,

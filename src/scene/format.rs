@@ -89,6 +89,11 @@ pub struct Wing {
     /// The hindwing's inner edge tied to the frame rod (Section II-C): the planform inside
     /// the tie (r < l7 sin Phi) moves with the fuselage, and its air load acts on it.
     pub hindwing_tie: bool,
+    /// The membrane's give: the torsional stiffness of the foam about the leading-edge spar,
+    /// per metre of span (mN m/rad per m), each spanwise strip twisting under its own air
+    /// load (src/sim/aero.rs, `give`; blade elements only). Absent: a rigid membrane.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub membrane_k_mnm_per_rad_m: Option<f64>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]

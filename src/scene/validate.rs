@@ -2,7 +2,7 @@
 
 use super::error::SceneError;
 use super::loaded::LoadedScene;
-use crate::model::linkage;
+use crate::model::{linkage, AeroModel, AoaMode};
 use std::collections::HashSet;
 
 /// Longest simulated time a scene may ask for (the band of the bench unwinds in about 8 s).
@@ -386,6 +386,24 @@ fn aero(s: &LoadedScene) -> Result<(), SceneError> {
     }
     for v in a.wind_m_s {
         finite(s, "aero.wind_m_s", v)?;
+    }
+    if let Some(k) = s.scene.wing.membrane_k_mnm_per_rad_m {
+        let key = "wing.membrane_k_mnm_per_rad_m";
+        finite(s, key, k)?;
+        if k <= 0.0 {
+            return Err(s.error(
+                key,
+                format!("must be positive (omit it for a rigid membrane), got {k}"),
+            ));
+        }
+        // The give turns each strip's chord to meet its own air; the paper's fixed angle has
+        // no chord to turn. (Without blade elements there are no strips to give.)
+        if a.model == AeroModel::Blade && a.aoa == AoaMode::Paper {
+            return Err(s.error(
+                key,
+                "needs aero.aoa = \"geometric\": the give turns each strip to its own air, and the paper's fixed angle has none".to_string(),
+            ));
+        }
     }
     // Its force at the root stands for the folded rotation's: alone it would be half a load.
     if a.added_mass_translation && !a.added_mass {

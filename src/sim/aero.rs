@@ -105,8 +105,12 @@ pub struct StripForce {
     pub point: Vector,
     pub drag: Vector,
     pub lift: Vector,
-    /// Angle between the chord and the incident air, in [0, pi/2].
+    /// Angle between the chord and the incident air, in [0, pi/2] (the twisted chord's, with
+    /// the membrane's give).
     pub alpha: f64,
+    /// The membrane's twist about the spar under this load, rad (0 for a rigid membrane):
+    /// positive turns the trailing edge away from the air.
+    pub twist: f64,
 }
 
 /// A strip's orientation in the world: unit span (root to tip), chord (leading to trailing
@@ -154,6 +158,7 @@ pub fn strip_force(
         drag: w * (q * coeffs.drag(alpha)),
         lift: lift_dir * (q * coeffs.lift(alpha)),
         alpha: alpha_geo,
+        twist: 0.0,
     }
 }
 
@@ -170,6 +175,111 @@ pub fn flapping_share(flap: Vector, free: Vector, span: Vector) -> f64 {
         f / (f + u)
     }
 }
+
+/// The membrane's give (`wing.membrane_k_mnm_per_rad_m`): the foam between the spars bends
+/// under its load, so each strip meets the air at a smaller angle than the rigid wing's. Each
+/// strip is a plate hinged at its spar (the leading edge, at `spar`) on a torsion spring of
+/// stiffness `k`, N m/rad, massless and in equilibrium at every step: the twist delta turns
+/// its trailing edge away from the air until `k delta` equals the air's moment about the spar,
+/// `load` giving the strip's force in a turned frame. The air keeps to its side of the
+/// membrane until the chord lies along it, which bounds the twist: at the rigid angle of
+/// attack alpha when the air meets the leading edge first, at pi - alpha when it meets the
+/// trailing edge first (the give then turns the chord through the broadside, where the flow
+/// becomes a leading edge's). In the first case the moment falls as the twist grows and the
+/// one root is found by the Illinois method; in the second it first rises, and the membrane
+/// takes the first root a twist from rest meets, the stable one.
+pub fn give(
+    frame: &StripFrame,
+    spar: Vector,
+    k: f64,
+    load: impl Fn(&StripFrame) -> StripForce,
+) -> StripForce {
+    use std::f64::consts::PI;
+    let rigid = load(frame);
+    let air = rigid.drag.normalize_or_zero();
+    let across = air.dot(frame.normal);
+    if across == 0.0 {
+        return rigid;
+    }
+    let side = across.signum();
+    let n_s = frame.normal * side;
+    let axis = frame.chord.cross(n_s);
+    let turned = |delta: f64| {
+        let (s, c) = delta.sin_cos();
+        StripFrame {
+            span: frame.span,
+            chord: frame.chord * c + n_s * s,
+            normal: frame.normal * c - frame.chord * (side * s),
+        }
+    };
+    let excess = |delta: f64| {
+        let mut f = load(&turned(delta));
+        f.twist = delta;
+        let moment = (f.point - spar).cross(f.drag + f.lift).dot(axis);
+        (delta, moment - k * delta, f)
+    };
+    let rest = excess(0.0);
+    let (mut lo, mut hi) = if air.dot(frame.chord) >= 0.0 {
+        (rest, excess(rigid.alpha))
+    } else {
+        // Past the broadside the twist's moment can rise faster than the spring's: the first
+        // change of sign from rest brackets the stable root.
+        let end = PI - rigid.alpha;
+        let mut lo = rest;
+        let mut hi = excess(end);
+        for i in 1..REVERSED_SCAN {
+            let next = excess(end * i as f64 / REVERSED_SCAN as f64);
+            if next.1 < 0.0 {
+                hi = next;
+                break;
+            }
+            lo = next;
+        }
+        (lo, hi)
+    };
+    if lo.1 <= 0.0 {
+        return lo.2;
+    }
+    let mut kept = 0i8;
+    for _ in 0..GIVE_ITERATIONS {
+        if hi.0 - lo.0 <= GIVE_TOLERANCE {
+            break;
+        }
+        let d = (lo.0 * hi.1 - hi.0 * lo.1) / (hi.1 - lo.1);
+        let mid = excess(d);
+        if mid.1 == 0.0 {
+            return mid.2;
+        }
+        // Illinois: the end kept twice running has its excess halved, so that the bracket
+        // closes from both sides.
+        if mid.1 > 0.0 {
+            lo = mid;
+            if kept == 1 {
+                hi.1 *= 0.5;
+            }
+            kept = 1;
+        } else {
+            hi = mid;
+            if kept == -1 {
+                lo.1 *= 0.5;
+            }
+            kept = -1;
+        }
+    }
+    // The bracket's narrower side: both ends lie within the tolerance of the root.
+    if hi.0 - lo.0 <= GIVE_TOLERANCE || kept < 0 {
+        hi.2
+    } else {
+        lo.2
+    }
+}
+
+/// Points at which the reversed flow's twist is looked at for its first root.
+const REVERSED_SCAN: usize = 6;
+/// The give's twist is found to this width of bracket, rad (0.0001 deg), or after this many
+/// evaluations of the strip's load.
+const GIVE_TOLERANCE: f64 = 2e-6;
+const GIVE_ITERATIONS: usize = 40;
 
 /// Totals on one wing for probes and recordings, world frame.
 #[derive(Debug, Clone, Copy, Default)]
@@ -456,24 +566,37 @@ impl Stage {
                 } else {
                     (rb, &wing, origin)
                 };
-                let p = quarter_chord(o, f_frame, strip);
-                let air = a.wind - body.velocity_at_point(p);
-                let frame_air = a.wind - fus.velocity_at_point(p);
-                let beta = flapping_share(air - frame_air, frame_air, f_frame.span);
-                let coeffs = plate.map_or(revolving, |flat| revolving.blend(flat, beta));
-                let mut f = strip_force(
-                    air,
-                    f_frame,
-                    strip.chord * strip.dr,
-                    a.rho,
-                    &coeffs,
-                    fixed_alpha,
-                );
-                // The centre of pressure follows the angle the coefficients were taken at.
-                let alpha = fixed_alpha.unwrap_or(f.alpha);
-                let aft =
-                    centre_of_pressure_aft_of_quarter_chord(a.centre_of_pressure, alpha, beta);
-                f.point = p + f_frame.chord * (aft * strip.chord);
+                let load = |f_frame: &StripFrame| {
+                    let p = quarter_chord(o, f_frame, strip);
+                    let air = a.wind - body.velocity_at_point(p);
+                    let frame_air = a.wind - fus.velocity_at_point(p);
+                    let beta = flapping_share(air - frame_air, frame_air, f_frame.span);
+                    let coeffs = plate.map_or(revolving, |flat| revolving.blend(flat, beta));
+                    let mut f = strip_force(
+                        air,
+                        f_frame,
+                        strip.chord * strip.dr,
+                        a.rho,
+                        &coeffs,
+                        fixed_alpha,
+                    );
+                    // The centre of pressure follows the angle the coefficients were taken at.
+                    let alpha = fixed_alpha.unwrap_or(f.alpha);
+                    let aft =
+                        centre_of_pressure_aft_of_quarter_chord(a.centre_of_pressure, alpha, beta);
+                    f.point = p + f_frame.chord * (aft * strip.chord);
+                    f
+                };
+                // The tied strips' membrane is held by the tie along its inner edge.
+                let f = match m.wing.membrane_k {
+                    Some(k) if !strip.tied => give(
+                        f_frame,
+                        chord_point(o, f_frame, strip, 0.0),
+                        k * strip.dr,
+                        load,
+                    ),
+                    _ => load(f_frame),
+                };
                 let force = f.drag + f.lift;
                 loads.drag += f.drag;
                 loads.lift += f.lift;
@@ -496,6 +619,17 @@ impl Stage {
             let p = quarter_chord(origin, &wing, &r2);
             let air = a.wind - rb.velocity_at_point(p);
             loads.aoa_r2 = strip_force(air, &wing, 0.0, a.rho, &revolving, None).alpha;
+            if m.wing.membrane_k.is_some() {
+                // A strip of no width carries no load to give under: the twisted strip across
+                // R2 says the angle the membrane meets the air at there.
+                let across = a
+                    .strips
+                    .iter()
+                    .position(|s| (s.r - r2.r).abs() <= 0.5 * s.dr);
+                if let Some(k) = across.filter(|&k| !a.strips[k].tied) {
+                    loads.aoa_r2 = self.strips[i][k].alpha;
+                }
+            }
             loads.force = loads.drag + loads.lift;
             // The flapping hinge A lies on the body x axis through the spar root; the tied
             // strips' load does not reach it.

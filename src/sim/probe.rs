@@ -53,7 +53,8 @@ pub struct Sample {
     pub drag_body: [f64; 3],
     /// The air's pitching moment about the robot's centre of mass, nose-up positive.
     pub aero_pitch: f64,
-    /// Geometric angle of attack at R2, per wing.
+    /// Geometric angle of attack at R2, per wing (with the membrane's give, the twisted strip's
+    /// across R2).
     pub aoa_r2: [f64; 2],
     pub reynolds: f64,
     /// The paper's pitching moments (Eq. 23), filled after the run: M_drag, M_abdomen, M_total.
