@@ -370,7 +370,15 @@ fn membrane_twist_balances_the_strips_moment() {
                 }
             }
             let rigid = load(air)(&f);
-            let twisted: StripForce = give(&f, spar, k, load(air));
+            let twisted: StripForce = give(&f, spar, k, 0.0, load(air));
+            // From a guess far off, the same root: it is the only one.
+            let far = give(&f, spar, k, 1.2, load(air));
+            assert!(
+                (far.twist - twisted.twist).abs() < 1e-5,
+                "{} against {}",
+                far.twist,
+                twisted.twist
+            );
             assert!(
                 (twisted.twist - lo).abs() < 1e-5,
                 "{deg} deg, k {k}: twist {} against {lo}",
@@ -386,7 +394,7 @@ fn membrane_twist_balances_the_strips_moment() {
                 "the give unloads the strip"
             );
         }
-        let stiff = give(&f, spar, 1e6, load(air));
+        let stiff = give(&f, spar, 1e6, 0.0, load(air));
         assert!(stiff.twist < 1e-6, "{}", stiff.twist);
     }
     // Air meeting the trailing edge first at 30 deg: the give turns the chord through the
@@ -394,7 +402,7 @@ fn membrane_twist_balances_the_strips_moment() {
     let a = 30f64.to_radians();
     let air = (Vector::X * a.cos() + Vector::Z * a.sin()) * 3.0;
     let k = 1e-3;
-    let twisted = give(&f, spar, k, load(air));
+    let twisted = give(&f, spar, k, 0.0, load(air));
     let moment = (twisted.point - spar)
         .cross(twisted.drag + twisted.lift)
         .dot(f.chord.cross(f.normal));

@@ -16,7 +16,9 @@
 //!   Lee et al.'s where the wing's own flapping makes its air and the plate's where the free
 //!   stream does, weighted by the strip's flapping share of its squared air speed
 //!   ([`flapping_share`]); with no free stream (the bench) that share is exactly 1 and the
-//!   loads are the paper's to the bit.
+//!   loads are the paper's to the bit. With `wing.membrane_k_mnm_per_rad_m` each free strip's
+//!   foam twists about its spar until its stiffness holds the air's moment ([`give`]), and
+//!   the strip meets the air at the twisted angle.
 //! - `quadratic`: the lumped drag moment `-c theta_A'|theta_A'|` on each flapping hinge, for
 //!   testing the mechanism on its own.
 //!
@@ -183,15 +185,17 @@ pub fn flapping_share(flap: Vector, free: Vector, span: Vector) -> f64 {
 /// its trailing edge away from the air until `k delta` equals the air's moment about the spar,
 /// `load` giving the strip's force in a turned frame. The air keeps to its side of the
 /// membrane until the chord lies along it, which bounds the twist: at the rigid angle of
-/// attack alpha when the air meets the leading edge first, at pi - alpha when it meets the
-/// trailing edge first (the give then turns the chord through the broadside, where the flow
-/// becomes a leading edge's). In the first case the moment falls as the twist grows and the
-/// one root is found by the Illinois method; in the second it first rises, and the membrane
-/// takes the first root a twist from rest meets, the stable one.
+/// attack alpha when the air meets the leading edge first (the moment then falls as the twist
+/// grows: one root), at pi - alpha when it meets the trailing edge first (the give turns the
+/// chord through the broadside and the moment first rises). The search starts from `guess`,
+/// the strip's twist at the last step, walks towards the spring's balance in growing steps
+/// until the excess moment changes sign (a stable root: the excess falls through it) and
+/// closes that bracket by the Illinois method.
 pub fn give(
     frame: &StripFrame,
     spar: Vector,
     k: f64,
+    guess: f64,
     load: impl Fn(&StripFrame) -> StripForce,
 ) -> StripForce {
     use std::f64::consts::PI;
@@ -204,52 +208,68 @@ pub fn give(
     let side = across.signum();
     let n_s = frame.normal * side;
     let axis = frame.chord.cross(n_s);
-    let turned = |delta: f64| {
+    let max = if air.dot(frame.chord) >= 0.0 {
+        rigid.alpha
+    } else {
+        PI - rigid.alpha
+    };
+    let moment = |f: &StripForce| (f.point - spar).cross(f.drag + f.lift).dot(axis);
+    let excess = |delta: f64| {
+        if delta == 0.0 {
+            return (0.0, moment(&rigid), rigid);
+        }
         let (s, c) = delta.sin_cos();
-        StripFrame {
+        let turned = StripFrame {
             span: frame.span,
             chord: frame.chord * c + n_s * s,
             normal: frame.normal * c - frame.chord * (side * s),
-        }
-    };
-    let excess = |delta: f64| {
-        let mut f = load(&turned(delta));
+        };
+        let mut f = load(&turned);
         f.twist = delta;
-        let moment = (f.point - spar).cross(f.drag + f.lift).dot(axis);
-        (delta, moment - k * delta, f)
+        (delta, moment(&f) - k * delta, f)
     };
-    let rest = excess(0.0);
-    let (mut lo, mut hi) = if air.dot(frame.chord) >= 0.0 {
-        (rest, excess(rigid.alpha))
-    } else {
-        // Past the broadside the twist's moment can rise faster than the spring's: the first
-        // change of sign from rest brackets the stable root.
-        let end = PI - rigid.alpha;
-        let mut lo = rest;
-        let mut hi = excess(end);
-        for i in 1..REVERSED_SCAN {
-            let next = excess(end * i as f64 / REVERSED_SCAN as f64);
-            if next.1 < 0.0 {
+    // With the chord along the air the strip is unloaded and the spring pulls back: the
+    // excess is negative at `max`, so a walk up always meets its change of sign, and a walk
+    // down stops at no twist at the latest.
+    let start = excess(guess.clamp(0.0, max));
+    let (mut lo, mut hi) = (start, start);
+    let mut step = GIVE_STEP;
+    if start.1 > 0.0 {
+        loop {
+            let next = excess((lo.0 + step).min(max));
+            if next.1 <= 0.0 || next.0 >= max {
                 hi = next;
                 break;
             }
             lo = next;
+            step *= 4.0;
         }
-        (lo, hi)
-    };
-    if lo.1 <= 0.0 {
-        return lo.2;
+    } else {
+        loop {
+            if hi.0 == 0.0 {
+                return hi.2;
+            }
+            let next = excess((hi.0 - step).max(0.0));
+            if next.1 > 0.0 {
+                lo = next;
+                break;
+            }
+            hi = next;
+            step *= 4.0;
+        }
+    }
+    if hi.1 >= 0.0 {
+        return hi.2;
     }
     let mut kept = 0i8;
+    let mut last = f64::NAN;
     for _ in 0..GIVE_ITERATIONS {
-        if hi.0 - lo.0 <= GIVE_TOLERANCE {
-            break;
-        }
         let d = (lo.0 * hi.1 - hi.0 * lo.1) / (hi.1 - lo.1);
         let mid = excess(d);
-        if mid.1 == 0.0 {
+        if mid.1 == 0.0 || (d - last).abs() <= GIVE_TOLERANCE || hi.0 - lo.0 <= GIVE_TOLERANCE {
             return mid.2;
         }
+        last = d;
         // Illinois: the end kept twice running has its excess halved, so that the bracket
         // closes from both sides.
         if mid.1 > 0.0 {
@@ -266,18 +286,17 @@ pub fn give(
             kept = -1;
         }
     }
-    // The bracket's narrower side: both ends lie within the tolerance of the root.
-    if hi.0 - lo.0 <= GIVE_TOLERANCE || kept < 0 {
-        hi.2
-    } else {
+    if kept > 0 {
         lo.2
+    } else {
+        hi.2
     }
 }
 
-/// Points at which the reversed flow's twist is looked at for its first root.
-const REVERSED_SCAN: usize = 6;
-/// The give's twist is found to this width of bracket, rad (0.0001 deg), or after this many
-/// evaluations of the strip's load.
+/// The give's first step from its guess, rad; each further step is four times the last.
+const GIVE_STEP: f64 = 0.01;
+/// The twist is found when an Illinois step moves it less than this, rad (0.0001 deg), or
+/// after this many of them.
 const GIVE_TOLERANCE: f64 = 2e-6;
 const GIVE_ITERATIONS: usize = 40;
 
@@ -589,12 +608,10 @@ impl Stage {
                 };
                 // The tied strips' membrane is held by the tie along its inner edge.
                 let f = match m.wing.membrane_k {
-                    Some(k) if !strip.tied => give(
-                        f_frame,
-                        chord_point(o, f_frame, strip, 0.0),
-                        k * strip.dr,
-                        load,
-                    ),
+                    Some(k) if !strip.tied => {
+                        let spar = chord_point(o, f_frame, strip, 0.0);
+                        give(f_frame, spar, k * strip.dr, out.twist, load)
+                    }
                     _ => load(f_frame),
                 };
                 let force = f.drag + f.lift;
