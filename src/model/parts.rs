@@ -200,6 +200,9 @@ pub struct AeroParams {
     pub drag_cd: f64,
     /// Blade elements of one wing, root to tip.
     pub strips: Vec<Strip>,
+    /// The free strip whose span holds R2, if one does: with the membrane's give the probes
+    /// read the angle of attack at R2 off its twisted chord.
+    pub r2_strip: Option<usize>,
     pub aoa: AoaMode,
     pub paper_aoa: f64,
     pub centre_of_pressure: CentreOfPressure,

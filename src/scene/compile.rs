@@ -91,13 +91,18 @@ pub fn compile(loaded: &LoadedScene) -> Result<Model, SceneError> {
         arena_max: Vector::from_array(fl.arena_max_m),
     };
     let int_cr3 = planform::integral(wing.l6, wing.l7, wing.cr, wing.phi, |r, c| c * r.powi(3));
+    let strips = strips(&wing, s.aero.strips);
     let aero = AeroParams {
         model: s.aero.model,
         rho: s.aero.rho_kg_m3,
         nu: s.aero.nu_m2_s,
         drag_cd: s.aero.drag_cd,
         quadratic_c: 0.5 * s.aero.rho_kg_m3 * s.aero.drag_cd * int_cr3,
-        strips: strips(&wing, s.aero.strips),
+        r2_strip: strips
+            .iter()
+            .position(|st| (st.r - wing.r2).abs() <= 0.5 * st.dr)
+            .filter(|&k| !strips[k].tied),
+        strips,
         aoa: s.aero.aoa,
         paper_aoa: s.aero.paper_aoa_deg.to_radians(),
         centre_of_pressure: s.aero.centre_of_pressure,

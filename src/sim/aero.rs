@@ -626,27 +626,23 @@ impl Stage {
                 on.1 += moment;
                 *out = f;
             }
-            // The angle of attack at R2, for the probes (a strip of zero width there).
-            let r2 = Strip {
-                r: m.wing.r2,
-                chord: m.wing.chord(m.wing.r2),
-                dr: 0.0,
-                tied: false,
-            };
-            let p = quarter_chord(origin, &wing, &r2);
-            let air = a.wind - rb.velocity_at_point(p);
-            loads.aoa_r2 = strip_force(air, &wing, 0.0, a.rho, &revolving, None).alpha;
-            if m.wing.membrane_k.is_some() {
+            loads.aoa_r2 = match (m.wing.membrane_k, a.r2_strip) {
                 // A strip of no width carries no load to give under: the twisted strip across
                 // R2 says the angle the membrane meets the air at there.
-                let across = a
-                    .strips
-                    .iter()
-                    .position(|s| (s.r - r2.r).abs() <= 0.5 * s.dr);
-                if let Some(k) = across.filter(|&k| !a.strips[k].tied) {
-                    loads.aoa_r2 = self.strips[i][k].alpha;
+                (Some(_), Some(k)) => self.strips[i][k].alpha,
+                // The angle of attack at R2, for the probes (a strip of zero width there).
+                _ => {
+                    let r2 = Strip {
+                        r: m.wing.r2,
+                        chord: m.wing.chord(m.wing.r2),
+                        dr: 0.0,
+                        tied: false,
+                    };
+                    let p = quarter_chord(origin, &wing, &r2);
+                    let air = a.wind - rb.velocity_at_point(p);
+                    strip_force(air, &wing, 0.0, a.rho, &revolving, None).alpha
                 }
-            }
+            };
             loads.force = loads.drag + loads.lift;
             // The flapping hinge A lies on the body x axis through the spar root; the tied
             // strips' load does not reach it.
