@@ -353,9 +353,9 @@ fn membrane_twist_balances_the_strips_moment() {
     };
     for (deg, side) in [(20.0f64, 1.0), (45.0, -1.0), (70.0, 1.0)] {
         let a = deg.to_radians();
-        // Air 3 m/s from ahead of the leading edge, `side` of the membrane.
-        let air = (-Vector::X * a.cos() + Vector::Z * (side * a.sin())) * -3.0;
-        let air = -air;
+        // Air at 3 m/s meeting the leading edge first (along the chord, -x), from `side` of
+        // the membrane.
+        let air = (-Vector::X * a.cos() + Vector::Z * (side * a.sin())) * 3.0;
         let q = 0.5 * RHO * 9.0 * area;
         let moment = |d: f64| 0.25 * chord * q * (1.2 + 0.02) * (a - d).sin();
         let mut last = 0.0;
