@@ -220,6 +220,11 @@ enum Command {
         /// let-go state, and compare it with the trial from the start of its throw.
         #[arg(long)]
         scene_release: bool,
+        /// Make the flight follow the trial's pitch (below the wing beats) with a stiff servo
+        /// on the fuselage, its translation free: the flight the loads give at the trial's
+        /// attitude, and the pitching moment they lack to fly it.
+        #[arg(long, conflicts_with = "scene_release")]
+        hold_pitch: bool,
         #[command(flatten)]
         view: ViewArgs,
     },
@@ -298,6 +303,11 @@ enum Command {
         /// Fly the scene's own release, compared with each trial from the start of its throw.
         #[arg(long)]
         scene_release: bool,
+        /// Hold each flight to its trial's pitch (see `brb validate --hold-pitch`): the
+        /// translation alone is fitted; the pitch's terms leave the objective and the flapping
+        /// frequencies come from the strokes.
+        #[arg(long, conflicts_with = "scene_release")]
+        hold_pitch: bool,
         #[arg(long, default_value = "out/fit")]
         out: PathBuf,
         /// Print the report as JSON instead of the table.
@@ -435,6 +445,7 @@ fn execute(command: Command) -> Result<(), Error> {
             seed,
             correction,
             scene_release,
+            hold_pitch,
             out,
             json,
             runs,
@@ -460,6 +471,7 @@ fn execute(command: Command) -> Result<(), Error> {
                 seed,
                 correction,
                 scene_release,
+                hold_pitch,
                 progress: true,
             };
             let report = commands::fit::run(&opts, &command)?;
@@ -523,6 +535,7 @@ fn execute(command: Command) -> Result<(), Error> {
             duration,
             set,
             scene_release,
+            hold_pitch,
             view,
         } => {
             let opts = commands::validate::ValidateOptions {
@@ -534,6 +547,7 @@ fn execute(command: Command) -> Result<(), Error> {
                 duration,
                 view: view.into(),
                 scene_release,
+                hold_pitch,
             };
             let v = commands::validate::run(&opts)?;
             report(json, &v, &commands::validate::table(&v), &out, &v.files);

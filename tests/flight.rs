@@ -476,3 +476,83 @@ fn the_abdomen_extremity_is_the_end_of_its_rod() {
     assert!(((com - pivot).length() - ab.d5).abs() < 1e-9);
     assert!((com - pivot).normalize().dot((end - pivot).normalize()) > 1.0 - 1e-12);
 }
+
+/// The pitch hold of a captive flight (`brb validate --hold-pitch`): the free body follows a
+/// prescribed pitch, a ramp of 10 deg, within the wing beats' residual; the moments the
+/// samples report act as reported (gravity acts at the centre of mass and everything else is
+/// internal, so the air's and the servo's moments integrate to the change of the robot's
+/// angular momentum: the wings' beat carries it to and fro by about 3e-4 N m s); the energy
+/// balance counts the servo's work (the watch stays quiet); and the flight does not depend
+/// on the servo's stiffness.
+#[test]
+fn pitch_hold_follows_its_pitch_and_takes_the_airs_moment() {
+    let held = |servo_hz: f64| {
+        let mut m = model(
+            FLIGHT,
+            &[
+                "sim.duration_s=0.6",
+                "flight.release_pitch_deg=-20",
+                "flight.release_pitch_rate_deg_s=0",
+            ],
+        );
+        m.flight.pitch_hold = Some(brb::model::PitchHold {
+            t: vec![0.0, 0.2, 0.45],
+            pitch: [-20.0f64, -20.0, -30.0].map(f64::to_radians).to_vec(),
+            frequency_hz: servo_hz,
+        });
+        m
+    };
+    let m = held(20.0);
+    let hold = m.flight.pitch_hold.clone().unwrap();
+    let mut sim = brb::sim::Simulation::new(&m).unwrap();
+    let pitch_momentum =
+        |sim: &brb::sim::Simulation| -brb::sim::probe::angular_momentum(&sim.world).dot(Vector::Y);
+    let (mut h0, mut moments, mut servo_size) = (0.0, 0.0, 0.0);
+    let (mut miss_max, mut miss_sq, mut n) = (0.0f64, 0.0, 0usize);
+    while sim.t < 0.6 - 1e-9 {
+        let t0 = sim.t;
+        sim.step().unwrap();
+        let s = sim.sample();
+        if t0 < 0.1 {
+            h0 = pitch_momentum(&sim);
+            continue;
+        }
+        let dt = sim.t - t0;
+        moments += dt * (s.aero_pitch + s.hold_pitch);
+        servo_size += dt * s.hold_pitch.abs();
+        let miss = (s.rpy[1] - hold.at(s.t).0).abs().to_degrees();
+        miss_max = miss_max.max(miss);
+        miss_sq += miss * miss;
+        n += 1;
+    }
+    let change = pitch_momentum(&sim) - h0;
+    let miss_rms = (miss_sq / n as f64).sqrt();
+    println!(
+        "miss {miss_rms:.3} deg RMS, {miss_max:.3} deg at most; from 0.1 s the air's and the servo's moments give {moments:.4e} N m s, the angular momentum changed by {change:.4e} (the servo's {servo_size:.4e} in all)"
+    );
+    // A 20 Hz servo leaves the 8 Hz beats a rocking of about half a degree.
+    assert!(
+        miss_rms < 0.75 && miss_max < 1.5,
+        "the hold misses its pitch"
+    );
+    assert!(
+        (moments - change).abs() < 0.02 * servo_size,
+        "the reported moments give {moments:.4e} N m s, the robot turned by {change:.4e}"
+    );
+    let r = run(&m);
+    let (start, a, b) = (
+        r.samples[0].com,
+        r.samples.last().unwrap().com,
+        run(&held(40.0)).samples.last().unwrap().com,
+    );
+    let apart = ((a[0] - b[0]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+    let flown = ((a[0] - start[0]).powi(2) + (a[2] - start[2]).powi(2)).sqrt();
+    println!(
+        "20 and 40 Hz servos end {:.3} mm apart after {flown:.3} m",
+        1e3 * apart
+    );
+    assert!(
+        apart < 2.5e-3 * flown,
+        "the held flight depends on the servo: {apart:.4} m apart"
+    );
+}

@@ -415,24 +415,29 @@ fn bad_trial_files_are_refused_with_exit_2() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("no release"));
 }
 
-/// `brb validate` end to end on a short run: the files, and the trial's column is the
-/// trial's metrics.
-#[test]
-fn validate_writes_the_table_and_the_plots() {
-    let dir = common::temp_dir("validate");
+/// `brb validate scenes/flight-none.toml --mocap assets/mocap/none.csv ARGS` into a fresh
+/// folder named after `tag`: the folder and the output.
+fn validate_none(tag: &str, args: &[&str]) -> (PathBuf, std::process::Output) {
+    let dir = common::temp_dir(tag);
     let _ = std::fs::remove_dir_all(&dir);
-    let out = brb([
+    let mut all = vec![
         "validate",
         "scenes/flight-none.toml",
         "--mocap",
         "assets/mocap/none.csv",
-        "--correction",
-        "right",
-        "--duration",
-        "0.05",
         "--out",
         dir.to_str().unwrap(),
-    ]);
+    ];
+    all.extend_from_slice(args);
+    let out = brb(all);
+    (dir, out)
+}
+
+/// `brb validate` end to end on a short run: the files, and the trial's column is the
+/// trial's metrics.
+#[test]
+fn validate_writes_the_table_and_the_plots() {
+    let (dir, out) = validate_none("validate", &["--correction", "right", "--duration", "0.05"]);
     let text = String::from_utf8_lossy(&out.stdout);
     println!("{text}{}", String::from_utf8_lossy(&out.stderr));
     assert!(out.status.success());
@@ -524,6 +529,52 @@ fn let_go_of_a_known_motion() {
     assert!(close(after.t[0], 0.0) && close(after.pos[0][0], 0.0) && close(after.pos[0][1], 0.0));
     assert!(close(after.pos[0][2], 2.06));
     assert_eq!(after.t.len(), t.len() - 40);
+}
+
+/// What `--hold-pitch` holds: the trial's attitude, not its wing beats. A pitch of a slow
+/// swing (0.5 Hz, 10 deg) and a beat (7 Hz, 3 deg) gives the swing back to within a tenth of
+/// a degree from the let-go on to half a second before the end, with its rate; and `--hold-pitch` refuses the scene's
+/// release, whose clock is not the trial's, before anything is written.
+#[test]
+fn pitch_hold_holds_the_attitude_not_the_beats() {
+    let t: Vec<f64> = (0..=600).map(|i| i as f64 / 200.0).collect();
+    let slow = |t: f64| (-20.0 + 10.0 * (TAU * 0.5 * t).sin()).to_radians();
+    let flight = Trajectory {
+        pos: t.iter().map(|t| [3.0 * t, 0.0, 2.0 - 0.5 * t]).collect(),
+        vel: t.iter().map(|_| [3.0, 0.0, -0.5]).collect(),
+        rpy: t
+            .iter()
+            .map(|&t| {
+                [
+                    0.0,
+                    slow(t) + 3f64.to_radians() * (TAU * 7.0 * t).sin(),
+                    0.0,
+                ]
+            })
+            .collect(),
+        t: t.clone(),
+    };
+    // Let go at 0.5 s: the hold's clock starts there.
+    let hold = brb::commands::validate::pitch_hold(&flight, 0.5);
+    assert_eq!(hold.t[0], 0.0);
+    let (mut worst, mut worst_rate) = (0.0f64, 0.0f64);
+    for &ti in t.iter().filter(|&&ti| (0.5..=2.5).contains(&ti)) {
+        let (p, rate) = hold.at(ti + 0.0025 - 0.5);
+        worst = worst.max((p - slow(ti + 0.0025)).abs());
+        let want_rate = (10f64.to_radians()) * TAU * 0.5 * (TAU * 0.5 * (ti + 0.0025)).cos();
+        worst_rate = worst_rate.max((rate - want_rate).abs());
+    }
+    println!(
+        "held pitch off the swing by {:.3} deg at most, its rate by {:.2} deg/s",
+        worst.to_degrees(),
+        worst_rate.to_degrees()
+    );
+    assert!(worst.to_degrees() < 0.1);
+    assert!(worst_rate.to_degrees() < 5.0);
+    let (dir, out) = validate_none("hold-refused", &["--hold-pitch", "--scene-release"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(common::stderr(&out).contains("--scene-release"));
+    assert!(!dir.exists());
 }
 
 /// `brb validate` flies the scene from its trial's let-go state: the compiled release is that

@@ -370,7 +370,8 @@ fn moving_the_centre_of_mass_by_the_trim_shift_trims_there() {
 
 /// `--strips`: each strip's share (both wings, the tied root strips included) is taken over
 /// the point's own samples and about the same centre of mass, so the shares of the normal
-/// force, the forward force and the moment add up to the point's.
+/// force, the forward force and the moment, with the body's (the flight scene's body drag),
+/// add up to the point's.
 #[test]
 fn strip_shares_add_up_to_the_point() {
     let t = tunnel::run(&TunnelOptions {
@@ -387,10 +388,23 @@ fn strip_shares_add_up_to_the_point() {
         .aero
         .strips
         .len();
-    assert_eq!(t.strips.len(), 2 * n);
+    assert_eq!(t.strips.len(), 2 * (n + 1));
     for p in &t.points {
         let shares: Vec<_> = t.strips.iter().filter(|s| s.aoa_deg == p.aoa_deg).collect();
-        assert_eq!(shares.len(), n);
+        assert_eq!(shares.len(), n + 1);
+        let body = shares.iter().find(|s| s.body).expect("the body's share");
+        // The body drag on the rod, the band and the abdomen: crossflow drag, so across the
+        // body, pushed up once the wind crosses it from below; a few per cent of the load.
+        assert!(
+            body.normal_force_n.abs() < 0.1 * p.normal_force_n.abs(),
+            "{} N",
+            body.normal_force_n
+        );
+        assert!(
+            p.aoa_deg < 10.0 || body.normal_force_n > 0.0,
+            "{} N",
+            body.normal_force_n
+        );
         let sum = |f: &dyn Fn(&&tunnel::StripShare) -> f64| shares.iter().map(f).sum::<f64>();
         let (sa, ca) = p.aoa_deg.to_radians().sin_cos();
         let fx = p.lift_n * sa + p.thrust_n * ca;

@@ -18,7 +18,7 @@ use super::sweep::{check_overrides, toml_value, Axis};
 use super::validate;
 use crate::analysis::flight::{FlightMetrics, Trajectory};
 use crate::analysis::mocap::{Correction, Trial};
-use crate::model::AbdomenConfig;
+use crate::model::{AbdomenConfig, PitchHold};
 use crate::output::plot::{self, Chart, Flight, Series};
 use crate::output::write_atomic;
 use argmin::core::{CostFunction, Executor};
@@ -80,8 +80,14 @@ pub struct FitOptions {
     pub correction: Correction,
     /// Fly the scene's own release, compared with each trial from the start of its throw.
     pub scene_release: bool,
+    /// Hold each flight to its trial's pitch (`brb validate --hold-pitch`): the objective
+    /// then leaves out the pitch's terms and takes the flapping frequencies from the strokes.
+    pub hold_pitch: bool,
     pub progress: bool,
 }
+
+/// The terms a held flight cannot be scored on: its pitch is the trial's by construction.
+const HELD_PITCH_TERMS: [&str; 3] = ["pitch_mean_deg", "pitch_osc_rms_deg", "curve_pitch_deg"];
 
 /// How far off a metric may be before its term reaches 1: the tolerances the forward-flight
 /// validation asks (`issues`: airborne time, distance, speed and sink rate within 25 % of the
@@ -178,6 +184,15 @@ struct Target {
     pitch_deg: Vec<f64>,
     /// Its plots' colour: its configuration's where its name gives one.
     colour: usize,
+    /// With `--hold-pitch`: its trial's pitch, which its flights are held to.
+    hold: Option<PitchHold>,
+}
+
+/// A candidate's flight for one trial: its track, and with the pitch held, its strokes'
+/// early and late flapping frequencies.
+struct Flown {
+    flight: Trajectory,
+    strokes: Option<[f64; 2]>,
 }
 
 impl Target {
@@ -206,15 +221,20 @@ impl Target {
             sets.push(format!("abdomen.config=\"{}\"", c.name()));
         }
         let (release, sets) = validate::release(file, &whole, &sets, opts.scene_release)?;
-        let measured = match release {
-            validate::Release::Trial { let_go } => whole.from(let_go.t_s),
-            validate::Release::Scene => whole,
+        let (measured, hold) = match release {
+            validate::Release::Trial { let_go } => (
+                whole.from(let_go.t_s),
+                opts.hold_pitch
+                    .then(|| validate::pitch_hold(&whole, let_go.t_s)),
+            ),
+            validate::Release::Scene => (whole, None),
         };
         Ok(Target {
             name,
             sets,
             metrics: measured.metrics(),
             pitch_deg: path_pitch_deg(&measured),
+            hold,
             measured,
             colour: config.map_or(0, plot::colour_of),
         })
@@ -271,7 +291,7 @@ impl Scorer<'_> {
         let mut error = None;
         for t in targets {
             match self.fly(t, x) {
-                Ok(sim) => terms.extend(self.terms(t, Some(&sim))),
+                Ok(flown) => terms.extend(self.terms(t, Some(&flown))),
                 Err(e) => {
                     error.get_or_insert(format!("{}: {e}", t.name));
                     terms.extend(self.terms(t, None));
@@ -281,29 +301,46 @@ impl Scorer<'_> {
         (terms, error)
     }
 
-    fn fly(&self, t: &Target, x: &[f64]) -> Result<Trajectory, Error> {
-        let model = cli::load_model(&self.opts.scene, &self.sets(t, x), self.opts.duration)?;
+    fn fly(&self, t: &Target, x: &[f64]) -> Result<Flown, Error> {
+        let mut model = cli::load_model(&self.opts.scene, &self.sets(t, x), self.opts.duration)?;
+        model.flight.pitch_hold = t.hold.clone();
         let run = crate::sim::run(&model).map_err(|(_, e)| Error::sim(&model.name)(e))?;
-        Ok(Trajectory::of_samples(&run.samples))
+        Ok(Flown {
+            flight: Trajectory::of_samples(&run.samples),
+            strokes: t.hold.is_some().then(|| validate::stroke_frequencies(&run)),
+        })
     }
 
     /// The residuals of one trial; `None`: its flight failed.
-    fn terms(&self, t: &Target, sim: Option<&Trajectory>) -> Vec<Term> {
+    fn terms(&self, t: &Target, sim: Option<&Flown>) -> Vec<Term> {
         let term = |name: &str, r: f64| Term {
             trial: t.name.clone(),
             term: name.to_string(),
             residual: r,
         };
+        let scored = |name: &str| t.hold.is_none() || !HELD_PITCH_TERMS.contains(&name);
         let mut out = Vec::new();
         let objective = self.opts.objective;
         if objective != Objective::Curves {
-            let sim_fields = sim.map(|s| s.metrics().fields());
+            let sim_fields = sim.map(|s| {
+                let mut fields = s.flight.metrics().fields();
+                if let Some([early, late]) = s.strokes {
+                    for (name, v) in fields.iter_mut() {
+                        match *name {
+                            "flap_frequency_early_hz" => *v = early,
+                            "flap_frequency_late_hz" => *v = late,
+                            _ => {}
+                        }
+                    }
+                }
+                fields
+            });
             let trial_fields = t.metrics.fields();
             for (name, tol) in METRIC_TOLERANCES {
                 let trial = value(&trial_fields, name);
                 // A metric the trial does not give (a flight too short for its late flapping
                 // frequency) is no term at all: the same for every candidate.
-                if !trial.is_finite() {
+                if !trial.is_finite() || !scored(name) {
                     continue;
                 }
                 let r = match &sim_fields {
@@ -330,8 +367,11 @@ impl Scorer<'_> {
                 ("curve_height_m", CURVE_RELATIVE * drop),
                 ("curve_pitch_deg", CURVE_PITCH_DEG),
             ];
-            let rms = sim.map(|s| curve_rms(s, t));
+            let rms = sim.map(|s| curve_rms(&s.flight, t));
             for (k, (name, tol)) in curves.into_iter().enumerate() {
+                if !scored(name) {
+                    continue;
+                }
                 let r = match rms {
                     None => FAILED_TERM,
                     Some(e) if e[k].is_finite() && tol > 0.0 => e[k] / tol,
@@ -540,6 +580,9 @@ pub fn run(opts: &FitOptions, command: &str) -> Result<FitReport, Error> {
     }
     if opts.max_evals < 2 {
         return Err(Error::Usage("--max-evals: at least 2".into()));
+    }
+    if opts.hold_pitch && opts.scene_release {
+        return Err(Error::Usage(validate::HOLD_NEEDS_TRIAL_RELEASE.into()));
     }
     if opts.leave_one_out && opts.mocap.len() < 2 {
         return Err(Error::Usage(
@@ -907,7 +950,7 @@ fn write_outputs(
     files.extend(plot::figure_files("fit-history.png"));
     let best_x: Vec<f64> = report.fit.estimates.iter().map(|e| e.value).collect();
     for t in targets.iter().chain(holdout) {
-        let Ok(sim) = scorer.fly(t, &best_x) else {
+        let Ok(Flown { flight: sim, .. }) = scorer.fly(t, &best_x) else {
             continue;
         };
         let flights = [

@@ -11,7 +11,7 @@
 
 use super::error::{create_dir, Error};
 use super::runner as cli;
-use crate::model::Model;
+use crate::model::{Model, Strip};
 use crate::output::write_atomic;
 use crate::rapier::prelude::*;
 use crate::sim::{aero, probe, Run, Sample, Simulation};
@@ -130,6 +130,9 @@ pub struct StripShare {
     pub chord_mm: f64,
     /// Held on the frame by the hindwing's tie.
     pub tied: bool,
+    /// Not a strip: the air's load that no strip carries (the body drag, the explicit added
+    /// mass), numbered after the last strip, of no radius or chord.
+    pub body: bool,
     /// Along the body's z and x axes.
     pub normal_force_n: f64,
     pub forward_force_n: f64,
@@ -351,25 +354,34 @@ pub fn point(run: &Run, aoa_deg: f64, window: (f64, f64, usize)) -> Point {
 }
 
 /// Each strip's (normal force, forward force, nose-up moment about the centre of mass), both
-/// wings summed, from the aerodynamics stage's last forces.
+/// wings summed, from the aerodynamics stage's last forces; then the same of the air's load
+/// that no strip carries (the body drag, the explicit added mass): the rest of the stage's
+/// resultant.
 fn strip_loads(world: &World, stage: &aero::Stage) -> Vec<[f64; 3]> {
     let rot = *world.bodies()[world.fuselage].rotation();
     let com = probe::centre_of_mass(world);
     let (x, z) = (rot * Vector::X, rot * Vector::Z);
-    (0..stage.strips[0].len())
+    let share =
+        |force: Vector, moment: Vector| [force.dot(z), force.dot(x), probe::nose_up(rot, moment)];
+    let (mut rest_force, mut rest_moment) = stage.resultant(world, com);
+    let mut loads: Vec<[f64; 3]> = (0..stage.strips[0].len())
         .map(|k| {
-            stage.strips.iter().fold([0.0; 3], |acc, wing| {
-                let f = &wing[k];
-                let force = f.drag + f.lift;
-                let nose_up = probe::nose_up(rot, (f.point - com).cross(force));
-                [
-                    acc[0] + force.dot(z),
-                    acc[1] + force.dot(x),
-                    acc[2] + nose_up,
-                ]
-            })
+            let (force, moment) =
+                stage
+                    .strips
+                    .iter()
+                    .fold((Vector::ZERO, Vector::ZERO), |(f_sum, m_sum), wing| {
+                        let f = &wing[k];
+                        let force = f.drag + f.lift;
+                        (f_sum + force, m_sum + (f.point - com).cross(force))
+                    });
+            rest_force -= force;
+            rest_moment -= moment;
+            share(force, moment)
         })
-        .collect()
+        .collect();
+    loads.push(share(rest_force, rest_moment));
+    loads
 }
 
 /// The strips' shares over the point's samples: the loads seen after the step that each
@@ -382,7 +394,7 @@ fn strip_shares(
     window: (f64, f64, usize),
 ) -> Vec<StripShare> {
     let n = m.aero.strips.len();
-    let mut sum = vec![[0.0; 3]; n];
+    let mut sum = vec![[0.0; 3]; n + 1];
     let mut count = 0usize;
     for s in within(run, window) {
         let i = loads.partition_point(|(t, _)| *t < s.t);
@@ -395,9 +407,16 @@ fn strip_shares(
         }
         count += 1;
     }
+    let body = Strip {
+        r: 0.0,
+        chord: 0.0,
+        dr: 0.0,
+        tied: false,
+    };
     m.aero
         .strips
         .iter()
+        .chain(std::iter::once(&body))
         .zip(sum)
         .enumerate()
         .map(|(k, (strip, v))| {
@@ -408,6 +427,7 @@ fn strip_shares(
                 r_mm: strip.r * 1e3,
                 chord_mm: strip.chord * 1e3,
                 tied: strip.tied,
+                body: k == n,
                 normal_force_n: mean(0),
                 forward_force_n: mean(1),
                 pitch_nm: mean(2),
@@ -630,8 +650,12 @@ fn strips_table(t: &Tunnel) -> String {
     for (b, a) in at(hi).zip(at(lo)) {
         let (dfz, dm) = (b.normal_force_n - a.normal_force_n, b.pitch_nm - a.pitch_nm);
         s += &format!(
-            "{:6} {:6.1} {:8.1} {:>4} {:8.2} {:5.1}% {:7.3} {:9.1}\n",
-            b.strip,
+            "{:>6} {:6.1} {:8.1} {:>4} {:8.2} {:5.1}% {:7.3} {:9.1}\n",
+            if b.body {
+                "body".to_string()
+            } else {
+                b.strip.to_string()
+            },
             b.r_mm,
             b.chord_mm,
             if b.tied { "yes" } else { "" },

@@ -8,10 +8,11 @@ use crate::analysis::flight::{
     FlightMetrics, LetGo, Trajectory, WindowLoads, CURVE_STEP_S, CURVE_WINDOW_S,
 };
 use crate::analysis::mocap::{self, Correction, Trial, TrialInfo};
-use crate::model::Model;
+use crate::analysis::signal;
+use crate::model::{Model, PitchHold};
 use crate::output::plot::{self, Flight};
 use crate::output::write_atomic;
-use crate::sim::{probe, Simulation};
+use crate::sim::{probe, Run, Sample, Simulation};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -26,6 +27,118 @@ pub struct ValidateOptions {
     pub view: cli::View,
     /// Fly the scene from its own `flight.release_*` rather than from the trial's let-go state.
     pub scene_release: bool,
+    /// Hold the flight to the trial's pitch ([`pitch_hold`]); needs the trial's release.
+    pub hold_pitch: bool,
+}
+
+/// The pitch hold follows the trial's pitch below this, Hz: under half the trials' slowest
+/// wing beat (5.7 Hz), whose rocking the zero-phase filter then keeps less than 4 % of, so the
+/// body is held to the trial's attitude, not to its rocking; a swing at 1 Hz keeps 97 %.
+pub const HOLD_BELOW_HZ: f64 = 2.5;
+/// The hold's servo, Hz: eight times the held pitch's corner and three times the wing beat,
+/// so it follows the attitude closely and leaves the beats half a degree of rocking
+/// (`tests/flight.rs`); twice as stiff moves the flight by under 0.25 % of its distance.
+pub const HOLD_FREQUENCY_HZ: f64 = 20.0;
+
+/// Why `--hold-pitch` and `--scene-release` do not go together.
+pub const HOLD_NEEDS_TRIAL_RELEASE: &str = "--hold-pitch holds the trial's pitch from its let-go on: it needs the trial's release, not --scene-release";
+
+/// The trial's pitch below [`HOLD_BELOW_HZ`] from `let_go` (s on the clock of `whole`, the
+/// trial's whole flight) on, as the pitch a captive flight released then holds. The whole
+/// flight is filtered so that the let-go lies inside the filtered record, away from its
+/// edges.
+pub fn pitch_hold(whole: &Trajectory, let_go: f64) -> PitchHold {
+    let (t, rpy) = (&whole.t, &whole.rpy);
+    let span = t.last().copied().unwrap_or(0.0) - t.first().copied().unwrap_or(0.0);
+    let fs = if span > 0.0 {
+        (t.len() - 1) as f64 / span
+    } else {
+        1.0
+    };
+    let pitch: Vec<f64> = rpy.iter().map(|r| r[1]).collect();
+    let slow = signal::low_pass(&pitch, fs, HOLD_BELOW_HZ);
+    let from = t.partition_point(|&ti| ti < let_go);
+    PitchHold {
+        t: t[from..].iter().map(|ti| ti - let_go).collect(),
+        pitch: slow[from..].to_vec(),
+        frequency_hz: HOLD_FREQUENCY_HZ,
+    }
+}
+
+/// What the pitch hold took, over windows of [`LOADS_WINDOW_S`] from release.
+#[derive(Debug, Clone, Serialize)]
+pub struct HoldReport {
+    pub below_hz: f64,
+    pub servo_hz: f64,
+    /// The held pitch's miss: RMS of the flight's pitch less the held, deg, the rocking the
+    /// servo leaves at the wing beats included.
+    pub pitch_miss_rms_deg: f64,
+    /// The whole flight's mean moment, nose-up positive, and the same as the shift of the
+    /// centre of mass aft that would give it at a level attitude (moment / weight), mm.
+    pub moment_nm: f64,
+    pub com_aft_mm: f64,
+    /// The held body barely rocks, so the pitch band's beats (the metrics' flapping
+    /// frequencies) are the servo's residual; the strokes' maxima give the flapping over the
+    /// same first and last thirds of the flight instead.
+    pub stroke_frequency_early_hz: f64,
+    pub stroke_frequency_late_hz: f64,
+    pub windows: Vec<HoldWindow>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct HoldWindow {
+    pub from_s: f64,
+    pub to_s: f64,
+    pub pitch_deg: f64,
+    pub moment_nm: f64,
+    pub com_aft_mm: f64,
+}
+
+impl HoldReport {
+    fn of(run: &Run, hold: &PitchHold, weight: f64) -> Self {
+        let samples = &run.samples;
+        let mean = |from: f64, to: f64, f: &dyn Fn(&Sample) -> f64| {
+            let inside: Vec<f64> = samples
+                .iter()
+                .filter(|s| s.t >= from && s.t < to)
+                .map(f)
+                .collect();
+            inside.iter().sum::<f64>() / inside.len() as f64
+        };
+        let end = samples.last().map_or(0.0, |s| s.t);
+        let moment = mean(0.0, end + 1.0, &|s| s.hold_pitch);
+        let windows = (0..)
+            .map(|i| i as f64 * LOADS_WINDOW_S)
+            .take_while(|from| from + LOADS_WINDOW_S <= end + 1e-9)
+            .map(|from| {
+                let to = from + LOADS_WINDOW_S;
+                let m = mean(from, to, &|s| s.hold_pitch);
+                HoldWindow {
+                    from_s: from,
+                    to_s: to,
+                    pitch_deg: mean(from, to, &|s| s.rpy[1]).to_degrees(),
+                    moment_nm: m,
+                    com_aft_mm: 1e3 * m / weight,
+                }
+            })
+            .collect();
+        let miss = samples
+            .iter()
+            .map(|s| (s.rpy[1] - hold.at(s.t).0).powi(2))
+            .sum::<f64>()
+            / samples.len().max(1) as f64;
+        let [early, late] = stroke_frequencies(run);
+        HoldReport {
+            stroke_frequency_early_hz: early,
+            stroke_frequency_late_hz: late,
+            below_hz: HOLD_BELOW_HZ,
+            servo_hz: hold.frequency_hz,
+            pitch_miss_rms_deg: miss.sqrt().to_degrees(),
+            moment_nm: moment,
+            com_aft_mm: 1e3 * moment / weight,
+            windows,
+        }
+    }
 }
 
 /// Where the simulated flight starts.
@@ -148,6 +261,8 @@ pub struct Validation {
     pub pitch_osc_curve: Curve,
     /// The air loads along the trial beside the model's (empty from [`compare`] alone).
     pub loads: Vec<LoadsRow>,
+    /// With `--hold-pitch`: the moment the hold took.
+    pub hold: Option<HoldReport>,
     /// Files written, relative to the output folder.
     pub files: Vec<String>,
 }
@@ -158,8 +273,11 @@ pub struct Validation {
 pub fn run(opts: &ValidateOptions) -> Result<Validation, Error> {
     let trial = Trial::read(&opts.mocap, opts.correction)?;
     let whole = trial.trajectory();
+    if opts.hold_pitch && opts.scene_release {
+        return Err(Error::Usage(HOLD_NEEDS_TRIAL_RELEASE.into()));
+    }
     let (release, sets) = release(&opts.mocap, &whole, &opts.sets, opts.scene_release)?;
-    let model = cli::load_model(&opts.scene, &sets, opts.duration)?;
+    let mut model = cli::load_model(&opts.scene, &sets, opts.duration)?;
     if model.fuselage.clamped {
         return Err(Error::Usage(format!(
             "{}: a clamped bench scene does not fly; validate needs `fuselage.clamped = false`",
@@ -170,6 +288,9 @@ pub fn run(opts: &ValidateOptions) -> Result<Validation, Error> {
         Release::Trial { let_go } => whole.from(let_go.t_s),
         Release::Scene => whole.clone(),
     };
+    if let (true, Release::Trial { let_go }) = (opts.hold_pitch, &release) {
+        model.flight.pitch_hold = Some(pitch_hold(&whole, let_go.t_s));
+    }
     let result = cli::run_recorded(
         &model,
         Some(&opts.out),
@@ -191,6 +312,10 @@ pub fn run(opts: &ValidateOptions) -> Result<Validation, Error> {
     );
     report.release = release;
     report.loads = loads(opts, &model, &whole)?;
+    if let Some(hold) = &model.flight.pitch_hold {
+        let weight = robot_mass(&model)? * model.sim.gravity;
+        report.hold = Some(HoldReport::of(&result.run, hold, weight));
+    }
     report.files.extend(
         [&result.csv, &result.rrd]
             .into_iter()
@@ -241,8 +366,7 @@ pub fn loads(
     model: &Model,
     measured: &Trajectory,
 ) -> Result<Vec<LoadsRow>, Error> {
-    let sim = Simulation::new(model).map_err(Error::sim(&model.name))?;
-    let mass = probe::mass(&sim.world);
+    let mass = robot_mass(model)?;
     let windows: Vec<WindowLoads> = (0..)
         .map(|i| mocap::LET_GO_S + i as f64 * LOADS_WINDOW_S)
         .map_while(|from| measured.loads(from, from + LOADS_WINDOW_S, mass, model.sim.gravity))
@@ -271,6 +395,32 @@ pub fn loads(
         .collect())
 }
 
+/// The flapping frequency from the strokes' maxima over the first and the last third of a
+/// run (the thirds the metrics' early and late frequencies take): what a held flight flaps
+/// at, whose pitch band is the servo's residual.
+pub fn stroke_frequencies(run: &Run) -> [f64; 2] {
+    let end = run.samples.last().map_or(0.0, |s| s.t);
+    let between = |from: f64, to: f64| {
+        let maxima: Vec<f64> = run
+            .extrema
+            .iter()
+            .filter(|(t, _, is_max)| *is_max && *t >= from && *t <= to)
+            .map(|e| e.0)
+            .collect();
+        match maxima.as_slice() {
+            [first, .., last] => (maxima.len() - 1) as f64 / (last - first),
+            _ => f64::NAN,
+        }
+    };
+    [between(0.0, end / 3.0), between(end - end / 3.0, end)]
+}
+
+/// The whole robot's mass, as the simulation assembles it.
+fn robot_mass(model: &Model) -> Result<f64, Error> {
+    let sim = Simulation::new(model).map_err(Error::sim(&model.name))?;
+    Ok(probe::mass(&sim.world))
+}
+
 /// The comparison of a simulated flight with a trial.
 pub fn compare(
     scene: &str,
@@ -295,6 +445,7 @@ pub fn compare(
         flap_frequency_curve: Curve::of(sim, measured, Trajectory::flap_frequency_curve),
         pitch_osc_curve: Curve::of(sim, measured, Trajectory::pitch_osc_curve),
         loads: Vec::new(),
+        hold: None,
         files: Vec::new(),
     }
 }
@@ -371,6 +522,12 @@ pub fn table(v: &Validation) -> String {
     if let Some(e) = &v.sim_end {
         s.push_str(&format!("simulation: {e}\n"));
     }
+    if let Some(h) = &v.hold {
+        s.push_str(&format!(
+            "pitch held to the trial's below {} Hz by a {} Hz servo on the fuselage (miss {:.2} deg RMS): the metrics are those of the loads at the trial's attitude; the held body barely rocks, so the pitch band's oscillation and beats below are the servo's residual, and the strokes flap at {:.2} Hz early and {:.2} Hz late\n",
+            h.below_hz, h.servo_hz, h.pitch_miss_rms_deg, h.stroke_frequency_early_hz, h.stroke_frequency_late_hz
+        ));
+    }
     s.push_str(&format!(
         "{:<26} {:>10} {:>10} {:>10} {:>9}\n",
         "metric", "sim", "trial", "diff", "diff %"
@@ -391,6 +548,22 @@ pub fn table(v: &Validation) -> String {
             c.max_deviation_pct,
             c.rms_deviation_pct
         ));
+    }
+    if let Some(h) = &v.hold {
+        s.push_str(&format!(
+            "the hold's moment, what the modelled loads lack to fly the trial's attitude: mean {:+.2} mN m nose-up, the centre of mass {:+.1} mm further aft at a level attitude\n  window_s pitch_deg moment_mnm com_aft_mm\n",
+            1e3 * h.moment_nm, h.com_aft_mm
+        ));
+        for w in &h.windows {
+            s.push_str(&format!(
+                "{:4.1}-{:4.1} {:9.1} {:+10.2} {:+10.1}\n",
+                w.from_s,
+                w.to_s,
+                w.pitch_deg,
+                1e3 * w.moment_nm,
+                w.com_aft_mm
+            ));
+        }
     }
     if !v.loads.is_empty() {
         s.push_str(&format!(

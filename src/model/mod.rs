@@ -24,5 +24,5 @@ pub use kinds::{
 pub use linkage::Configuration;
 pub use parts::{
     AbdomenModel, AeroParams, BandModel, BodyElement, Carrier, CrankModel, FlightModel,
-    FuselageModel, Model, SimParams, Strip, ThoraxModel, WingModel,
+    FuselageModel, Model, PitchHold, SimParams, Strip, ThoraxModel, WingModel,
 };

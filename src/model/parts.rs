@@ -161,6 +161,43 @@ pub struct FlightModel {
     pub ground_z: f64,
     pub arena_min: Vector,
     pub arena_max: Vector,
+    /// A pitch the free body is made to follow (`brb validate --hold-pitch`); none from a
+    /// scene file.
+    pub pitch_hold: Option<PitchHold>,
+}
+
+/// A prescribed pitch for the free body: a stiff, critically damped servo about its pitch
+/// axis, a captive trajectory's sting, makes it fly a given attitude while its translation
+/// stays free. What the servo's moment then measures is the pitching moment the model lacks
+/// to fly that attitude.
+#[derive(Debug, Clone)]
+pub struct PitchHold {
+    /// Times since release, s, increasing, and the pitch to hold at each, rad, the
+    /// motion-capture convention (Z-Y-X, nose-up negative). Held at its ends outside them.
+    pub t: Vec<f64>,
+    pub pitch: Vec<f64>,
+    /// The servo's natural frequency with the whole robot's pitch inertia, Hz.
+    pub frequency_hz: f64,
+}
+
+impl PitchHold {
+    /// The pitch to hold at `t` and its rate, linear between the given points.
+    pub fn at(&self, t: f64) -> (f64, f64) {
+        let (ts, p) = (&self.t, &self.pitch);
+        let n = ts.len();
+        if n == 0 {
+            return (0.0, 0.0);
+        }
+        if n == 1 || t <= ts[0] {
+            return (p[0], 0.0);
+        }
+        if t >= ts[n - 1] {
+            return (p[n - 1], 0.0);
+        }
+        let i = ts.partition_point(|&x| x <= t).clamp(1, n - 1);
+        let rate = (p[i] - p[i - 1]) / (ts[i] - ts[i - 1]);
+        (p[i - 1] + rate * (t - ts[i - 1]), rate)
+    }
 }
 
 /// One spanwise blade element: its mid-span radius along the spar, chord and width.

@@ -35,6 +35,7 @@ pub const COLUMNS: &[Column] = &[
     ("aero_moment_a_left_nm", |s| s.aero_moment[0]),
     ("aero_moment_a_right_nm", |s| s.aero_moment[1]),
     ("aero_pitch_nm", |s| s.aero_pitch),
+    ("hold_pitch_nm", |s| s.hold_pitch),
     ("m_drag_nm", |s| s.m_drag),
     ("m_abdomen_nm", |s| s.m_abdomen),
     ("m_total_nm", |s| s.m_total),

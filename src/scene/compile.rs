@@ -89,6 +89,7 @@ pub fn compile(loaded: &LoadedScene) -> Result<Model, SceneError> {
         ground_z: fl.ground_z_m,
         arena_min: Vector::from_array(fl.arena_min_m),
         arena_max: Vector::from_array(fl.arena_max_m),
+        pitch_hold: None,
     };
     let int_cr3 = planform::integral(wing.l6, wing.l7, wing.cr, wing.phi, |r, c| c * r.powi(3));
     let strips = strips(&wing, s.aero.strips);

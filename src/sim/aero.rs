@@ -423,6 +423,19 @@ impl Stage {
         self.cycle_start = Some((t, at));
     }
 
+    /// The air's whole force on the robot at the last [`Stage::apply`] (the wings, the tie,
+    /// the body drag, the explicit added mass) and its moment about `c`.
+    pub fn resultant(&self, world: &World, c: Vector) -> (Vector, Vector) {
+        let bodies = &world.physics.bodies;
+        loaded_bodies(world).iter().zip(&self.wrenches).fold(
+            (Vector::ZERO, Vector::ZERO),
+            |(f_sum, tau_sum), (h, (f, tau))| {
+                let x = bodies[*h].center_of_mass();
+                (f_sum + *f, tau_sum + *tau + (x - c).cross(*f))
+            },
+        )
+    }
+
     /// Computes the air's forces on both wings at time `t` and adds them to the bodies that
     /// carry them ([`loaded_bodies`]).
     pub fn apply(&mut self, m: &Model, world: &mut World, t: f64) {

@@ -3,7 +3,7 @@
 //! each step the whole robot gets the rigid motion that restores what the external forces,
 //! gravity and the air, should have left it.
 
-use super::aero::Wrenches;
+use super::aero;
 use super::probe;
 use crate::rapier::prelude::*;
 use crate::world::World;
@@ -32,24 +32,12 @@ impl Momentum {
         }
     }
 
-    /// Gravity and the air's wrenches on `loaded`, the latter's moment taken about the centre
-    /// of mass, at the start of a step.
-    pub fn external_rate(
-        &self,
-        world: &World,
-        loaded: &[RigidBodyHandle; 4],
-        wrenches: &Wrenches,
-    ) -> ExternalRate {
-        let bodies = &world.physics.bodies;
+    /// Gravity and the air's loads, the latter's moment taken about the centre of mass, at
+    /// the start of a step.
+    pub fn external_rate(&self, world: &World, air: &aero::Stage) -> ExternalRate {
         let c = probe::centre_of_mass(world);
-        let weight = world.physics.gravity * self.mass;
-        loaded.iter().zip(wrenches).fold(
-            (weight, Vector::ZERO),
-            |(f_sum, tau_sum), (h, (f, tau))| {
-                let x = bodies[*h].center_of_mass();
-                (f_sum + *f, tau_sum + *tau + (x - c).cross(*f))
-            },
-        )
+        let (f, tau) = air.resultant(world, c);
+        (f + world.physics.gravity * self.mass, tau)
     }
 
     /// After a step of `dt` under `external`: what the step should have left, restored by a

@@ -47,12 +47,16 @@ pub struct Sample {
     /// The paper's scalar sums per wing (Eqs. 13-14): drag and lift magnitudes.
     pub drag_n: [f64; 2],
     pub lift_n: [f64; 2],
-    /// Total air force on both wings, fuselage frame (x forward, y left, z up).
+    /// The air's whole force on the robot (both wings, the tie, the body drag, the explicit
+    /// added mass), fuselage frame (x forward, y left, z up).
     pub aero_force: [f64; 3],
-    /// Total drag, fuselage frame.
+    /// Both wings' drag, fuselage frame.
     pub drag_body: [f64; 3],
-    /// The air's pitching moment about the robot's centre of mass, nose-up positive.
+    /// The air's whole pitching moment about the robot's centre of mass, nose-up positive.
     pub aero_pitch: f64,
+    /// The pitch hold's moment on the fuselage (`flight.pitch_hold`), nose-up positive: what
+    /// the modelled loads lack to fly the held attitude.
+    pub hold_pitch: f64,
     /// Geometric angle of attack at R2, per wing (with the membrane's give, the twisted strip's
     /// across R2).
     pub aoa_r2: [f64; 2],
@@ -278,10 +282,9 @@ pub fn read_aero(m: &Model, world: &World, stage: &aero::Stage, sample: &mut Sam
     sample.aero_moment = [l.flap_moment, r.flap_moment];
     sample.drag_n = [l.drag_n, r.drag_n];
     sample.lift_n = [l.lift_n, r.lift_n];
-    sample.aero_force = to_body(l.force + r.force);
+    let (force, about_com) = stage.resultant(world, centre_of_mass(world));
+    sample.aero_force = to_body(force);
     sample.drag_body = to_body(l.drag + r.drag);
-    let com = centre_of_mass(world);
-    let about_com = l.moment_o + r.moment_o - com.cross(l.force + r.force);
     sample.aero_pitch = nose_up(fus.rotation, about_com);
     sample.aoa_r2 = [l.aoa_r2, r.aoa_r2];
     sample.reynolds = stage.reynolds(m);

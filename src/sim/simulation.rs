@@ -1,14 +1,15 @@
 //! The simulation loop. [`Simulation::step`] reads as the physics, one named stage after
-//! another: band torque -> aerodynamics (and, in free flight, the external loads they make)
-//! -> hinge springs -> step size -> rapier step -> momentum (free flight) -> work integrals
-//! -> stroke tracking -> watch -> ground. The
-//! probes sample the state between steps ([`Simulation::sample`]) and a recording, when
-//! there is one, observes it last ([`run_observed`]).
+//! another: band torque -> aerodynamics -> pitch hold (free flight, where asked) -> (in free
+//! flight) the external loads they make -> hinge springs -> step size -> rapier step ->
+//! momentum (free flight) -> work integrals -> stroke tracking -> watch -> ground. The probes
+//! sample the state between steps ([`Simulation::sample`]) and a recording, when there is
+//! one, observes it last ([`run_observed`]).
 
 use super::aero;
 use super::band;
 use super::error::SimError;
 use super::ground::{self, FlightEnd, Ground};
+use super::hold::Servo;
 use super::momentum::{ExternalRate, Momentum};
 use super::probe::{self, Sample};
 use super::turning::{TurningPoints, TURNING_BAND};
@@ -51,6 +52,8 @@ pub struct Simulation<'m> {
     watch: Watch,
     /// In free flight with `sim.conserve_momentum`: what the external forces leave the robot.
     momentum: Option<Momentum>,
+    /// In free flight with `flight.pitch_hold`: the servo that holds the pitch.
+    hold: Option<Servo>,
 }
 
 /// What a step's stages before rapier's hand to those after it.
@@ -60,6 +63,8 @@ struct Before {
     /// The bodies the air loaded, and their velocities, for the air's work over the step.
     loaded: [RigidBodyHandle; 4],
     velocities: [(Vector, Vector); 4],
+    /// The fuselage's angular velocity, for the pitch hold's work.
+    fuselage_angvel: Vector,
 }
 
 impl<'m> Simulation<'m> {
@@ -101,7 +106,11 @@ impl<'m> Simulation<'m> {
             end: None,
             watch: Watch::default(),
             momentum: None,
+            hold: None,
         };
+        if let (true, Some(hold)) = (free, &model.flight.pitch_hold) {
+            sim.hold = Some(Servo::new(hold, &sim.world));
+        }
         if free && model.sim.conserve_momentum {
             sim.momentum = Some(Momentum::of(&sim.world));
         }
@@ -119,7 +128,8 @@ impl<'m> Simulation<'m> {
         self.clear_loads();
         self.band_torque();
         let before = self.aerodynamics();
-        let external = self.external_loads(&before);
+        self.pitch_hold();
+        let external = self.external_loads();
         self.hinge_springs();
         let dt = self.step_size(before.crank_rate);
         self.rapier_step(dt);
@@ -167,14 +177,26 @@ impl<'m> Simulation<'m> {
             crank_rate,
             loaded,
             velocities,
+            fuselage_angvel: w.physics.bodies[w.fuselage].angvel(),
         }
     }
 
-    /// Free flight: the impulse rate that gravity and the air put on the whole robot over the
-    /// step, for the momentum stage (none where momentum is not conserved).
-    fn external_loads(&self, before: &Before) -> Option<ExternalRate> {
-        self.momentum
-            .map(|mom| mom.external_rate(&self.world, &before.loaded, &self.aero.wrenches))
+    /// Free flight with `flight.pitch_hold`: the servo's torque on the fuselage.
+    fn pitch_hold(&mut self) {
+        if let (Some(servo), Some(hold)) = (&mut self.hold, &self.model.flight.pitch_hold) {
+            servo.apply(hold, &mut self.world, self.t);
+        }
+    }
+
+    /// Free flight: the impulse rate that gravity, the air and the pitch hold put on the
+    /// whole robot over the step, for the momentum stage (none where momentum is not
+    /// conserved).
+    fn external_loads(&self) -> Option<ExternalRate> {
+        let held = self.hold.map_or(Vector::ZERO, |s| s.torque);
+        self.momentum.map(|mom| {
+            let (f, tau) = mom.external_rate(&self.world, &self.aero);
+            (f, tau + held)
+        })
     }
 
     /// Loop-closing hinges: their springs as explicit torque pairs (the tree's are rapier's).
@@ -235,8 +257,8 @@ impl<'m> Simulation<'m> {
         }
     }
 
-    /// What integrates over the step: the crank's angle, the band's, its loss's and the
-    /// air's work, and the crank's acceleration for the next step's size.
+    /// What integrates over the step: the crank's angle, the band's, its loss's, the air's
+    /// and the pitch hold's work, and the crank's acceleration for the next step's size.
     fn work_integrals(&mut self, before: &Before, dt: f64) {
         let (m, w) = (self.model, &self.world);
         let wrapped = probe::crank_angle_wrapped(w);
@@ -258,6 +280,10 @@ impl<'m> Simulation<'m> {
             // The wrench is constant over the step: its work uses the mean velocity.
             let rb = &w.physics.bodies[*h];
             self.work.aero += 0.5 * dt * (f.dot(*v0 + rb.linvel()) + tau.dot(*w0 + rb.angvel()));
+        }
+        if let Some(servo) = &self.hold {
+            let w1 = w.physics.bodies[w.fuselage].angvel();
+            self.work.hold += 0.5 * dt * servo.torque.dot(before.fuselage_angvel + w1);
         }
     }
 
@@ -314,6 +340,7 @@ impl<'m> Simulation<'m> {
         };
         probe::read(self.model, &self.world, &mut s);
         probe::read_aero(self.model, &self.world, &self.aero, &mut s);
+        s.hold_pitch = self.hold.map_or(0.0, |h| h.moment);
         s
     }
 }

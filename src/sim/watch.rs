@@ -35,6 +35,17 @@ pub struct Work {
     pub loss: f64,
     /// By the air (negative while it takes energy).
     pub aero: f64,
+    /// By the pitch hold's servo (`flight.pitch_hold`; zero without it).
+    pub hold: f64,
+}
+
+/// The pitch hold's work in the energy balance's account, where a servo holds the pitch.
+fn held(work: &Work) -> String {
+    if work.hold == 0.0 {
+        String::new()
+    } else {
+        format!(" (with the pitch hold's {:.6} J)", work.hold)
+    }
 }
 
 /// What the divergence watch compares against: each joint's range over one crank turn of the
@@ -220,17 +231,19 @@ impl Watch {
         let [kinetic, gravity, spring] = probe::mechanical_energy(world, s.model.sim.gravity);
         let energy = kinetic + gravity + spring;
         let (e0, work) = (self.energy0, s.work);
-        let budget = e0 + work.band + work.aero + work.loss;
-        let turned_over = e0.abs() + work.band.abs() + work.aero.abs() + work.loss.abs();
+        let budget = e0 + work.band + work.aero + work.loss + work.hold;
+        let turned_over =
+            e0.abs() + work.band.abs() + work.aero.abs() + work.loss.abs() + work.hold.abs();
         let tolerance = ENERGY_REL_TOL * turned_over + ENERGY_ABS_TOL;
         if budget - energy > tolerance {
             return Err(SimError::Diverged {
                 t: s.t,
                 what: format!(
-                    "mechanical energy fell without a sink: {energy:.6} J (kinetic {kinetic:.6}, gravity {gravity:.6}, spring {spring:.6}) is below the start's {e0:.6} J plus the band's work {:.6} J, the air's {:.6} J and the band loss's {:.6} J by {:.6} J (tolerance {tolerance:.6} J)",
+                    "mechanical energy fell without a sink: {energy:.6} J (kinetic {kinetic:.6}, gravity {gravity:.6}, spring {spring:.6}) is below the start's {e0:.6} J plus the band's work {:.6} J, the air's {:.6} J and the band loss's {:.6} J{} by {:.6} J (tolerance {tolerance:.6} J)",
                     work.band,
                     work.aero,
                     work.loss,
+                    held(&work),
                     budget - energy,
                 ),
                 hint: "the solver is destroying energy: its velocity-level loop closures lose it where a step is too coarse for the motion (a dead centre passed too fast, a hinge too stiff for the step); lower sim.dt_s or sim.max_crank_step_deg, raise sim.pgs_iterations, or lower the stiffness".into(),
@@ -260,10 +273,11 @@ impl Watch {
         Err(SimError::Diverged {
             t: s.t,
             what: format!(
-                "mechanical energy grew without a source: {energy:.6} J (kinetic {kinetic:.6}, gravity {gravity:.6}, spring {spring:.6}) exceeds the start's {e0:.6} J plus the band's work {:.6} J, the air's {:.6} J and the band loss's {:.6} J by {:.6} J (tolerance {tolerance:.6} J); most of it is the {} ({:.6} J)",
+                "mechanical energy grew without a source: {energy:.6} J (kinetic {kinetic:.6}, gravity {gravity:.6}, spring {spring:.6}) exceeds the start's {e0:.6} J plus the band's work {:.6} J, the air's {:.6} J and the band loss's {:.6} J{} by {:.6} J (tolerance {tolerance:.6} J); most of it is the {} ({:.6} J)",
                 work.band,
                 work.aero,
                 work.loss,
+                held(&work),
                 energy - budget,
                 culprit.1,
                 culprit.0
