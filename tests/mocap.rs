@@ -577,6 +577,55 @@ fn pitch_hold_holds_the_attitude_not_the_beats() {
     assert!(!dir.exists());
 }
 
+/// The held flight's moment against its state: a moment made of known parts, the dynamic
+/// pressure times (c0 + c1 (alpha less its mean)) plus K_q times the pitch rate, over a slow
+/// flight (every signal under 0.5 Hz, which the 2.5 Hz filter keeps), gives back its
+/// stiffness at the mean speed and its damping to 2 % (the filter's edges, a quarter second
+/// in, still bend the pitch rate a little).
+#[test]
+fn missing_moment_recovers_a_known_stiffness_and_damping() {
+    let (rho, c0, c1, k_q) = (1.2, 2e-5, -3e-4, 8e-4);
+    let samples: Vec<brb::sim::Sample> = (0..=600)
+        .map(|i| {
+            let t = i as f64 / 200.0;
+            let aoa = 0.5 + 0.1 * (TAU * 0.4 * t).sin();
+            let speed = 3.0 + 0.3 * (TAU * 0.25 * t + 1.0).sin();
+            let pitch = -0.3 + 0.15 * (TAU * 0.3 * t + 0.5).sin();
+            let rate = 0.15 * TAU * 0.3 * (TAU * 0.3 * t + 0.5).cos();
+            let q = 0.5 * rho * speed * speed;
+            let mut s = brb::sim::Sample {
+                t,
+                hold_pitch: q * (c0 + c1 * (aoa - 0.5)) + k_q * rate,
+                com_vel: [speed * 0.95, 0.0, -speed * 0.1f64.sin()],
+                ..Default::default()
+            };
+            let v = s.com_vel;
+            // The speed the fit reads is that of the velocity in the vertical plane.
+            let scale = speed / v[0].hypot(v[2]);
+            s.com_vel = [v[0] * scale, 0.0, v[2] * scale];
+            s.path_attitude[1] = -aoa;
+            s.rpy[1] = pitch;
+            s
+        })
+        .collect();
+    let m = brb::commands::validate::missing_moment(&samples, rho).unwrap();
+    let inside: Vec<&brb::sim::Sample> = samples
+        .iter()
+        .filter(|s| (0.25..=2.75).contains(&s.t))
+        .collect();
+    let speed = inside
+        .iter()
+        .map(|s| s.com_vel[0].hypot(s.com_vel[2]))
+        .sum::<f64>()
+        / inside.len() as f64;
+    let stiffness = c1 * 0.5 * rho * speed * speed;
+    println!("{m:?}; expected stiffness {stiffness:.4e} at {speed:.3} m/s, damping {k_q:.1e}");
+    assert!((m.speed_mps - speed).abs() < 1e-3 * speed);
+    assert!((m.stiffness_nm_per_rad - stiffness).abs() < 0.02 * stiffness.abs());
+    assert!((m.damping_nm_s_per_rad - k_q).abs() < 0.02 * k_q);
+    assert!(m.r2 > 0.999);
+}
+
 /// `brb validate` flies the scene from its trial's let-go state: the compiled release is that
 /// state, the robot starts in it, the JSON says so, and a `--set` of a release key is refused
 /// unless the scene's own release is asked for.

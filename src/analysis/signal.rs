@@ -64,13 +64,22 @@ pub fn parabola(t: &[f64], x: &[f64], tc: f64) -> Option<[f64; 3]> {
     if t.len() < 3 {
         return None;
     }
+    let rows = t.iter().zip(x).map(|(t, x)| {
+        let d = t - tc;
+        ([1.0, d, d * d], *x)
+    });
+    least_squares3(rows)
+}
+
+/// The least-squares coefficients c of y = c . r over the rows (r, y), by the normal
+/// equations; None where they are singular.
+pub fn least_squares3(rows: impl Iterator<Item = ([f64; 3], f64)>) -> Option<[f64; 3]> {
     let mut normal = nalgebra::Matrix3::<f64>::zeros();
     let mut rhs = nalgebra::Vector3::<f64>::zeros();
-    for (t, x) in t.iter().zip(x) {
-        let d = t - tc;
-        let row = nalgebra::Vector3::new(1.0, d, d * d);
+    for (r, y) in rows {
+        let row = nalgebra::Vector3::from(r);
         normal += row * row.transpose();
-        rhs += row * *x;
+        rhs += row * y;
     }
     normal.lu().solve(&rhs).map(|c| [c[0], c[1], c[2]])
 }

@@ -83,6 +83,80 @@ pub struct HoldReport {
     pub stroke_frequency_early_hz: f64,
     pub stroke_frequency_late_hz: f64,
     pub windows: Vec<HoldWindow>,
+    /// The moment against the flight's state ([`missing_moment`]); none where the flight is
+    /// too short for it.
+    pub against_state: Option<MissingMoment>,
+}
+
+/// The held flight's slow moment as the flight's state explains it: M = q (c0 + c1 (alpha -
+/// mean alpha)) + K_q pitch rate, q = rho U^2 / 2 the dynamic pressure of the flight's speed U
+/// and alpha its angle of attack, fitted by least squares (`--hold-pitch`). What the loads
+/// lack, as a pitch stiffness and a pitch damping.
+#[derive(Debug, Clone, Serialize)]
+pub struct MissingMoment {
+    /// The flight's mean speed, m/s, at whose dynamic pressure the stiffness is given.
+    pub speed_mps: f64,
+    /// q c1 at that speed, N m/rad: negative where the hold restores the angle of attack,
+    /// that is where the loads lack a restoring moment.
+    pub stiffness_nm_per_rad: f64,
+    /// K_q, N m s/rad, against the pitch rate (nose-down positive): positive where the hold
+    /// damps the pitch's rate.
+    pub damping_nm_s_per_rad: f64,
+    /// The share of the slow moment's variance the three terms explain.
+    pub r2: f64,
+}
+
+/// The held flight is read from this long after the release to as long before its end: past
+/// the servo's catch of the release and the filters' edges.
+pub const MISSING_MOMENT_EDGE_S: f64 = 0.25;
+
+/// [`MissingMoment`] of a held flight's samples in air of density `rho`, every signal below
+/// [`HOLD_BELOW_HZ`] (the beats' moment averaged out); none with too few samples or a
+/// degenerate fit.
+pub fn missing_moment(samples: &[Sample], rho: f64) -> Option<MissingMoment> {
+    let n = samples.len();
+    let end = samples.last()?.t;
+    if n < 10 || end <= 2.0 * MISSING_MOMENT_EDGE_S {
+        return None;
+    }
+    let fs = (n - 1) as f64 / end;
+    let slow = |f: &dyn Fn(&Sample) -> f64| {
+        signal::low_pass(
+            &samples.iter().map(f).collect::<Vec<_>>(),
+            fs,
+            HOLD_BELOW_HZ,
+        )
+    };
+    let moment = slow(&|s| s.hold_pitch);
+    let aoa = slow(&|s| -s.path_attitude[1]);
+    let speed = slow(&|s| s.com_vel[0].hypot(s.com_vel[2]));
+    let pitch = slow(&|s| s.rpy[1]);
+    let inside: Vec<usize> = (1..n - 1)
+        .filter(|&i| (MISSING_MOMENT_EDGE_S..=end - MISSING_MOMENT_EDGE_S).contains(&samples[i].t))
+        .collect();
+    if inside.len() < 10 {
+        return None;
+    }
+    let mean = |v: &[f64]| inside.iter().map(|&i| v[i]).sum::<f64>() / inside.len() as f64;
+    let (aoa_mean, speed_mean, moment_mean) = (mean(&aoa), mean(&speed), mean(&moment));
+    let row = |i: usize| {
+        let q = 0.5 * rho * speed[i] * speed[i];
+        let rate = (pitch[i + 1] - pitch[i - 1]) / (samples[i + 1].t - samples[i - 1].t);
+        [q, q * (aoa[i] - aoa_mean), rate]
+    };
+    let c = signal::least_squares3(inside.iter().map(|&i| (row(i), moment[i])))?;
+    let (mut residual, mut total) = (0.0, 0.0);
+    for &i in &inside {
+        let r = row(i);
+        residual += (moment[i] - (c[0] * r[0] + c[1] * r[1] + c[2] * r[2])).powi(2);
+        total += (moment[i] - moment_mean).powi(2);
+    }
+    Some(MissingMoment {
+        speed_mps: speed_mean,
+        stiffness_nm_per_rad: c[1] * 0.5 * rho * speed_mean * speed_mean,
+        damping_nm_s_per_rad: c[2],
+        r2: 1.0 - residual / total,
+    })
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -95,7 +169,7 @@ pub struct HoldWindow {
 }
 
 impl HoldReport {
-    fn of(run: &Run, hold: &PitchHold, weight: f64) -> Self {
+    fn of(run: &Run, hold: &PitchHold, weight: f64, rho: f64) -> Self {
         let samples = &run.samples;
         let mean = |from: f64, to: f64, f: &dyn Fn(&Sample) -> f64| {
             let inside: Vec<f64> = samples
@@ -137,6 +211,7 @@ impl HoldReport {
             moment_nm: moment,
             com_aft_mm: 1e3 * moment / weight,
             windows,
+            against_state: missing_moment(samples, rho),
         }
     }
 }
@@ -314,7 +389,7 @@ pub fn run(opts: &ValidateOptions) -> Result<Validation, Error> {
     report.loads = loads(opts, &model, &whole)?;
     if let Some(hold) = &model.flight.pitch_hold {
         let weight = robot_mass(&model)? * model.sim.gravity;
-        report.hold = Some(HoldReport::of(&result.run, hold, weight));
+        report.hold = Some(HoldReport::of(&result.run, hold, weight, model.aero.rho));
     }
     report.files.extend(
         [&result.csv, &result.rrd]
@@ -562,6 +637,16 @@ pub fn table(v: &Validation) -> String {
                 w.pitch_deg,
                 1e3 * w.moment_nm,
                 w.com_aft_mm
+            ));
+        }
+        if let Some(m) = &h.against_state {
+            s.push_str(&format!(
+                "against the flight's state (below {} Hz, {MISSING_MOMENT_EDGE_S} s in from either end; M = q (c0 + c1 (alpha - mean)) + K_q pitch rate): at its mean speed, {:.2} m/s, a stiffness of {:+.2} mN m/rad (negative: the loads lack a restoring moment) and a damping of {:+.3} mN m s/rad (positive: they lack damping), R^2 {:.2}\n",
+                h.below_hz,
+                m.speed_mps,
+                1e3 * m.stiffness_nm_per_rad,
+                1e3 * m.damping_nm_s_per_rad,
+                m.r2
             ));
         }
     }
