@@ -6,6 +6,7 @@ mod common;
 
 use brb::output::recording::{self, Recording};
 use brb::output::PALETTE;
+use brb::rapier::prelude::{Rotation, Vector};
 use common::brb_command;
 use re_chunk::Chunk;
 use re_log_types::{LogMsg, StoreKind};
@@ -491,7 +492,8 @@ fn two_configurations_share_one_recording() {
 }
 
 /// A free flight records too: the fuselage moves, and the recorded centre of mass is the
-/// CSV's at every frame (to f32).
+/// CSV's at every frame (to f32); with the membrane's give, each wing's trailing edge where
+/// the give turns it.
 #[test]
 fn a_free_flight_is_recorded() {
     let (dir, o) = run_into(
@@ -526,6 +528,50 @@ fn a_free_flight_is_recorded() {
     );
     let z = rec.entities["/plots/flight/z/com_z_m"].series::<f64>(scalars());
     assert_eq!(z.len(), rows);
+    // The membrane's give, frame by frame: each wing's free strips' trailing edges, each on its
+    // turned chord, which stays square to the span: sqrt(r^2 + c^2) from the spar's root.
+    let m = common::model("scenes/flight-undulating.toml", &[]);
+    let free: Vec<_> = m.aero.strips.iter().filter(|s| !s.tied).collect();
+    let strips = rerun::LineStrips3D::descriptor_strips().component;
+    for side in ["left", "right"] {
+        let edges: Vec<Vec<[f32; 3]>> = rec.entities
+            [&format!("/brb/membrane_trailing_edge/{side}")]
+            .chunks
+            .iter()
+            .flat_map(|c| {
+                c.iter_component::<rerun::components::LineStrip3D>(strips)
+                    .map(|row| row[0].0.iter().map(|p| p.0).collect())
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        let wing = &rec.entities[&format!("/brb/wing/{side}")];
+        let roots = wing.series::<[f32; 3]>(translation());
+        let quats = wing.series::<[f32; 4]>(rerun::Transform3D::descriptor_quaternion().component);
+        assert_eq!(edges.len(), rows);
+        let mut most = 0.0f64;
+        for ((edge, (_, root)), (_, q)) in edges.iter().zip(&roots).zip(&quats) {
+            assert_eq!(edge.len(), free.len());
+            // The rigid membrane's chord, the body's -x: the twist is the turned chord's angle
+            // from it.
+            let [x, y, z, w] = q[0].map(f64::from);
+            let rigid = Rotation::from_xyzw(x, y, z, w) * -Vector::X;
+            for (p, s) in edge.iter().zip(&free) {
+                let d = Vector::from_array(p.map(f64::from))
+                    - Vector::from_array(root[0].map(f64::from));
+                let want = s.r.hypot(s.chord);
+                assert!(
+                    (d.length() - want).abs() < 1e-6,
+                    "{} against {want} m",
+                    d.length()
+                );
+                let twist = (d.dot(rigid) / s.chord).clamp(-1.0, 1.0).acos();
+                most = most.max(twist);
+            }
+        }
+        // The give turns the membrane well off the rigid wing's plane in flight.
+        println!("{side}: largest twist drawn {:.1} deg", most.to_degrees());
+        assert!(most.to_degrees() > 5.0);
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -23,7 +23,7 @@ use super::plot::{self, COLOUR_NAMES, PALETTE};
 use crate::analysis::Trajectory;
 use crate::model::{frames, AbdomenConfig, Model};
 use crate::rapier::prelude::*;
-use crate::sim::{self, probe, Run, Sample, SimError, Simulation};
+use crate::sim::{self, aero, probe, Run, Sample, SimError, Simulation};
 use crate::world::{fuselage, wing, World};
 use rerun::blueprint as bp;
 use rerun::external::re_log_types::LogMsg;
@@ -47,6 +47,9 @@ pub const FLOOR_M: [[f64; 2]; 2] = [[-1.0, -1.0], [3.0, 1.0]];
 pub const ARROW_M_PER_N: f64 = 10.0;
 /// Where the strip forces go, under the robot's prefix; the scale is in the name.
 const ARROWS: &str = "brb/aero_1cm_per_mN";
+/// Where the membrane's give puts each wing's trailing edge, frame by frame (world frame): the
+/// static membrane mesh is the rigid wing's.
+const EDGES: &str = "brb/membrane_trailing_edge";
 const TIMELINE: &str = "sim_time";
 
 /// A plot panel: its name, its title with the unit, and the CSV columns it shows: one
@@ -817,6 +820,8 @@ struct Frames {
     /// Per side: every frame's strips, root to tip (origins, arrows).
     origins: [Vec<[f32; 3]>; 2],
     arrows: [Vec<[f32; 3]>; 2],
+    /// Per side, with the membrane's give: every frame's free strips' trailing edges.
+    edges: [Vec<[f32; 3]>; 2],
     com: Vec<[f32; 3]>,
 }
 
@@ -885,6 +890,20 @@ impl Recorder {
             for s in strips {
                 f.origins[side].push(f32s(s.point.to_array()));
                 f.arrows[side].push(f32s(((s.drag + s.lift) * ARROW_M_PER_N).to_array()));
+            }
+        }
+        if sim.model.wing.membrane_k.is_some() {
+            for (i, side) in sim.world.sides.iter().enumerate() {
+                let rb = &bodies[side.wing];
+                let frame = aero::wing_frame(&sim.model.wing, side.sign, rb.rotation());
+                let free = sim.model.aero.strips.iter().zip(&sim.aero.strips[i]);
+                for (strip, force) in free.filter(|(s, _)| !s.tied) {
+                    // The chord turned by the last step's twist, in the wing's pose now.
+                    let (s, c) = force.twist.sin_cos();
+                    let chord = frame.chord * c + frame.normal * (force.downstream * s);
+                    let edge = rb.translation() + frame.span * strip.r + chord * strip.chord;
+                    f.edges[i].push(f32s(edge.to_array()));
+                }
             }
         }
         f.com
@@ -993,6 +1012,17 @@ impl Recorder {
                 .columns(std::iter::repeat_n(strips, n))
                 .map_err(write_err)?;
             s.send_columns(path(&format!("{ARROWS}/{name}")), [times()], arrows)
+                .map_err(write_err)?;
+        }
+        for (side, name) in SIDES.iter().enumerate() {
+            let points = f.edges[side].len() / n;
+            if points == 0 {
+                continue;
+            }
+            let edges = LineStrips3D::new(f.edges[side].chunks(points).map(|c| c.to_vec()))
+                .columns_of_unit_batches()
+                .map_err(write_err)?;
+            s.send_columns(path(&format!("{EDGES}/{name}")), [times()], edges)
                 .map_err(write_err)?;
         }
         let com = Points3D::new(f.com)
@@ -1131,6 +1161,13 @@ impl Recorder {
                 .with_radii([rerun::Radius::new_ui_points(1.0)]);
             s.log_static(path(&format!("{ARROWS}/{side}")), &style)
                 .map_err(write_err)?;
+            if m.wing.membrane_k.is_some() {
+                let edge = LineStrips3D::update_fields()
+                    .with_colors([self.shade(0.8)])
+                    .with_radii([rerun::Radius::new_ui_points(1.0)]);
+                s.log_static(path(&format!("{EDGES}/{side}")), &edge)
+                    .map_err(write_err)?;
+            }
         }
         let com_style = Points3D::update_fields()
             .with_colors([self.shade(0.6)])

@@ -111,8 +111,11 @@ pub struct StripForce {
     /// the membrane's give).
     pub alpha: f64,
     /// The membrane's twist about the spar under this load, rad (0 for a rigid membrane):
-    /// positive turns the trailing edge away from the air.
+    /// positive turns the trailing edge away from the air ...
     pub twist: f64,
+    /// ... that is along the membrane's normal (+1) or against it (-1): the face the air
+    /// leaves by.
+    pub downstream: f64,
 }
 
 /// A strip's orientation in the world: unit span (root to tip), chord (leading to trailing
@@ -161,6 +164,7 @@ pub fn strip_force(
         lift: lift_dir * (q * coeffs.lift(alpha)),
         alpha: alpha_geo,
         twist: 0.0,
+        downstream: 0.0,
     }
 }
 
@@ -226,6 +230,7 @@ pub fn give(
         };
         let mut f = load(&turned);
         f.twist = delta;
+        f.downstream = side;
         (delta, moment(&f) - k * delta, f)
     };
     // With the chord along the air the strip is unloaded and the spring pulls back: the
