@@ -184,6 +184,10 @@ enum Command {
         /// With --mocap: release each scene as the scene says, not as its trial let go.
         #[arg(long)]
         scene_release: bool,
+        /// With --mocap: hold each flight to its trial's pitch (see `brb validate
+        /// --hold-pitch`): the loads at the trials' attitudes.
+        #[arg(long, conflicts_with = "scene_release", requires = "mocap")]
+        hold_pitch: bool,
         #[arg(long, default_value = "out")]
         out: PathBuf,
         /// Print the comparison as JSON instead of the table.
@@ -506,6 +510,7 @@ fn execute(command: Command) -> Result<(), Error> {
             mocap,
             correction,
             scene_release,
+            hold_pitch,
             out,
             json,
             runs,
@@ -522,6 +527,7 @@ fn execute(command: Command) -> Result<(), Error> {
                 trials: mocap,
                 correction,
                 scene_release,
+                hold_pitch,
             };
             let (c, _) = commands::compare::run(&opts)?;
             report(json, &c, &commands::compare::table(&c), &out, &c.files);

@@ -282,7 +282,8 @@ fn the_release_ensemble_pairs_each_release() {
 
 /// `brb compare --mocap DIR`: each scene flown from its trial's let-go, the trial's column
 /// after the scene's with the trial's own metrics from then on, in the table and the JSON;
-/// a missing trial or `--vary` beside it is refused before anything runs.
+/// with `--hold-pitch` each held to its trial's pitch; a missing trial, `--vary` beside it or
+/// `--hold-pitch` without trials is refused before anything runs.
 #[test]
 fn compare_sets_each_trial_beside_its_scene() {
     let out = tmp("trials");
@@ -330,13 +331,39 @@ fn compare_sets_each_trial_beside_its_scene() {
         let got = airborne[2 * k + 1].as_f64().unwrap();
         assert!((got - expect).abs() < 1e-12, "{config}: {got} vs {expect}");
         assert_eq!(json["trials"][k]["release"]["from"], "trial");
+        assert_eq!(json["trials"][k]["pitch_held"], false);
         // A trial has no step count.
         assert!(row("steps")[2 * k + 1].is_null());
         assert!(row("steps")[2 * k].as_f64().unwrap() > 0.0);
     }
     assert!(out.join("comparison-position.png").exists());
+    // `--hold-pitch`: every scene held to its own trial's pitch, which the JSON says.
+    let held = tmp("trials-held");
+    let o = compare(
+        &held,
+        &[
+            "--mocap",
+            "assets/mocap",
+            "--hold-pitch",
+            "--json",
+            "--no-record",
+        ],
+    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for k in 0..3 {
+        assert_eq!(json["trials"][k]["pitch_held"], true);
+    }
 
     let bad = tmp("trials-bad");
+    // A pitch to hold needs its trial.
+    let o = compare(&bad, &["--hold-pitch"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        common::stderr(&o).contains("--mocap"),
+        "{}",
+        common::stderr(&o)
+    );
     let o = compare(&bad, &["--mocap", "tests"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(

@@ -7,7 +7,7 @@ use super::runner::{self as cli, RunOutput};
 use super::validate::{self, Release};
 use crate::analysis::mocap::{Correction, Trial};
 use crate::analysis::{FlightMetrics, Metrics, Trajectory};
-use crate::model::Model;
+use crate::model::{Model, PitchHold};
 use crate::output::plot::{self, Flight};
 use crate::output::table::{cell, rows_of_columns, text_table, Row};
 use crate::output::write_atomic;
@@ -37,6 +37,8 @@ pub struct CompareOptions {
     pub correction: Correction,
     /// With `trials`: fly the scenes from their own release instead.
     pub scene_release: bool,
+    /// With `trials`: hold each flight to its trial's pitch (`brb validate --hold-pitch`).
+    pub hold_pitch: bool,
 }
 
 /// A scene's trial: where it was read from, how the scene was released against it, and its
@@ -49,6 +51,10 @@ pub struct TrialColumn {
     pub file: String,
     pub release: Release,
     pub end: String,
+    /// With `--hold-pitch`: the trial's pitch, which the scene's flight is held to.
+    #[serde(skip)]
+    pub hold: Option<PitchHold>,
+    pub pitch_held: bool,
     #[serde(skip)]
     pub flight: Trajectory,
 }
@@ -73,6 +79,15 @@ pub struct Comparison {
 /// Checks every scene, runs them all, writes the outputs.
 pub fn run(opts: &CompareOptions) -> Result<(Comparison, Vec<RunOutput>), Error> {
     cli::check_jobs(opts.jobs)?;
+    if opts.hold_pitch && opts.trials.is_none() {
+        return Err(Error::Usage(
+            "--hold-pitch holds each scene to its trial's pitch: give the trials, --mocap DIR"
+                .into(),
+        ));
+    }
+    if opts.hold_pitch && opts.scene_release {
+        return Err(Error::Usage(validate::HOLD_NEEDS_TRIAL_RELEASE.into()));
+    }
     if opts.trials.is_some() && opts.ensemble.is_some() {
         return Err(Error::Usage(
             "--mocap flies each scene from its trial's let-go, --vary from a grid of releases: give one".into(),
@@ -87,8 +102,9 @@ pub fn run(opts: &CompareOptions) -> Result<(Comparison, Vec<RunOutput>), Error>
     let trials = match &opts.trials {
         Some(dir) => {
             let trials = read_trials(opts, dir, &models)?;
-            for ((m, scene), (_, sets)) in models.iter_mut().zip(&opts.scenes).zip(&trials) {
+            for ((m, scene), (trial, sets)) in models.iter_mut().zip(&opts.scenes).zip(&trials) {
                 *m = cli::load_model(scene, sets, opts.duration)?;
+                m.flight.pitch_hold = trial.hold.clone();
             }
             trials.into_iter().map(|(t, _)| t).collect()
         }
@@ -254,9 +270,13 @@ fn read_trials(
             let trial = Trial::read(&file, opts.correction)?;
             let whole = trial.trajectory();
             let (release, sets) = validate::release(&file, &whole, &opts.sets, opts.scene_release)?;
-            let flight = match &release {
-                Release::Trial { let_go } => whole.from(let_go.t_s),
-                Release::Scene => whole,
+            let (flight, hold) = match &release {
+                Release::Trial { let_go } => (
+                    whole.from(let_go.t_s),
+                    opts.hold_pitch
+                        .then(|| validate::pitch_hold(&whole, let_go.t_s)),
+                ),
+                Release::Scene => (whole, None),
             };
             let since = match &release {
                 Release::Trial { .. } => "after the let-go",
@@ -276,6 +296,8 @@ fn read_trials(
                 file: file.display().to_string(),
                 release,
                 end,
+                pitch_held: hold.is_some(),
+                hold,
                 flight,
             };
             Ok((column, sets))
@@ -299,6 +321,9 @@ pub fn table(c: &Comparison) -> String {
         (r.metric.clone(), cells.collect())
     });
     let mut s = text_table("metric", &c.scenes, rows);
+    if c.trials.iter().any(|t| t.pitch_held) {
+        s.push_str("each flight held to its trial's pitch (--hold-pitch): the loads at the trials' attitudes; the pitch rows are the trials' by construction and the pitch band's beats the servo's residual (the strokes' flapping: flap_frequency_last_second_hz)\n");
+    }
     for (name, end) in c.scenes.iter().zip(&c.ends) {
         if let Some(e) = end {
             s.push_str(&format!("{name}: {e}\n"));
