@@ -161,8 +161,8 @@ pub struct FlightModel {
     pub ground_z: f64,
     pub arena_min: Vector,
     pub arena_max: Vector,
-    /// A pitch the free body is made to follow (`brb validate --hold-pitch`); none from a
-    /// scene file.
+    /// A pitch the free body is made to follow (`--hold-pitch` of `brb validate`, `fit` and
+    /// `compare`); none from a scene file.
     pub pitch_hold: Option<PitchHold>,
 }
 

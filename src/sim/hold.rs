@@ -1,7 +1,8 @@
-//! The pitch hold stage (`flight.pitch_hold`, set by `brb validate --hold-pitch`): a servo on
-//! the fuselage that makes the free body fly a prescribed pitch, its translation free. Its
-//! moment is what the modelled loads lack to fly that attitude; divided by the weight, it is
-//! the shift of the centre of mass along the body that would supply it.
+//! The pitch hold stage (`flight.pitch_hold`, set by `--hold-pitch` of `brb validate`, `fit`
+//! and `compare`): a servo on the fuselage that makes the free body fly a prescribed pitch,
+//! its translation free. Its moment is what the modelled loads lack to fly that attitude;
+//! divided by the weight, it is the shift of the centre of mass along the body that would
+//! supply it.
 
 use super::probe;
 use crate::model::{frames, PitchHold};
