@@ -51,12 +51,16 @@ pub struct TrialColumn {
     pub file: String,
     pub release: Release,
     pub end: String,
-    /// With `--hold-pitch`: the trial's pitch, which the scene's flight is held to.
-    #[serde(skip)]
+    /// With `--hold-pitch`: the trial's pitch, which the scene's flight is held to; the JSON
+    /// says only whether there is one.
+    #[serde(rename = "pitch_held", serialize_with = "is_held")]
     pub hold: Option<PitchHold>,
-    pub pitch_held: bool,
     #[serde(skip)]
     pub flight: Trajectory,
+}
+
+fn is_held<S: serde::Serializer>(hold: &Option<PitchHold>, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_bool(hold.is_some())
 }
 
 /// The comparison. Holds nothing that depends on the machine or the schedule (no wall
@@ -85,9 +89,7 @@ pub fn run(opts: &CompareOptions) -> Result<(Comparison, Vec<RunOutput>), Error>
                 .into(),
         ));
     }
-    if opts.hold_pitch && opts.scene_release {
-        return Err(Error::Usage(validate::HOLD_NEEDS_TRIAL_RELEASE.into()));
-    }
+    validate::check_hold(opts.hold_pitch, opts.scene_release)?;
     if opts.trials.is_some() && opts.ensemble.is_some() {
         return Err(Error::Usage(
             "--mocap flies each scene from its trial's let-go, --vary from a grid of releases: give one".into(),
@@ -270,14 +272,7 @@ fn read_trials(
             let trial = Trial::read(&file, opts.correction)?;
             let whole = trial.trajectory();
             let (release, sets) = validate::release(&file, &whole, &opts.sets, opts.scene_release)?;
-            let (flight, hold) = match &release {
-                Release::Trial { let_go } => (
-                    whole.from(let_go.t_s),
-                    opts.hold_pitch
-                        .then(|| validate::pitch_hold(&whole, let_go.t_s)),
-                ),
-                Release::Scene => (whole, None),
-            };
+            let (flight, hold) = validate::measured_from(&whole, &release, opts.hold_pitch);
             let since = match &release {
                 Release::Trial { .. } => "after the let-go",
                 Release::Scene => "after the throw began",
@@ -296,7 +291,6 @@ fn read_trials(
                 file: file.display().to_string(),
                 release,
                 end,
-                pitch_held: hold.is_some(),
                 hold,
                 flight,
             };
@@ -321,7 +315,7 @@ pub fn table(c: &Comparison) -> String {
         (r.metric.clone(), cells.collect())
     });
     let mut s = text_table("metric", &c.scenes, rows);
-    if c.trials.iter().any(|t| t.pitch_held) {
+    if c.trials.iter().any(|t| t.hold.is_some()) {
         s.push_str("each flight held to its trial's pitch (--hold-pitch): the loads at the trials' attitudes; the pitch rows are the trials' by construction and the pitch band's beats the servo's residual (the strokes' flapping: flap_frequency_last_second_hz)\n");
     }
     for (name, end) in c.scenes.iter().zip(&c.ends) {

@@ -221,14 +221,7 @@ impl Target {
             sets.push(format!("abdomen.config=\"{}\"", c.name()));
         }
         let (release, sets) = validate::release(file, &whole, &sets, opts.scene_release)?;
-        let (measured, hold) = match release {
-            validate::Release::Trial { let_go } => (
-                whole.from(let_go.t_s),
-                opts.hold_pitch
-                    .then(|| validate::pitch_hold(&whole, let_go.t_s)),
-            ),
-            validate::Release::Scene => (whole, None),
-        };
+        let (measured, hold) = validate::measured_from(&whole, &release, opts.hold_pitch);
         Ok(Target {
             name,
             sets,
@@ -581,9 +574,7 @@ pub fn run(opts: &FitOptions, command: &str) -> Result<FitReport, Error> {
     if opts.max_evals < 2 {
         return Err(Error::Usage("--max-evals: at least 2".into()));
     }
-    if opts.hold_pitch && opts.scene_release {
-        return Err(Error::Usage(validate::HOLD_NEEDS_TRIAL_RELEASE.into()));
-    }
+    validate::check_hold(opts.hold_pitch, opts.scene_release)?;
     if opts.leave_one_out && opts.mocap.len() < 2 {
         return Err(Error::Usage(
             "--leave-one-out needs two trials or more".into(),

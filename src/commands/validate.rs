@@ -40,8 +40,33 @@ pub const HOLD_BELOW_HZ: f64 = 2.5;
 /// (`tests/flight.rs`); twice as stiff moves the flight by under 0.25 % of its distance.
 pub const HOLD_FREQUENCY_HZ: f64 = 20.0;
 
-/// Why `--hold-pitch` and `--scene-release` do not go together.
-pub const HOLD_NEEDS_TRIAL_RELEASE: &str = "--hold-pitch holds the trial's pitch from its let-go on: it needs the trial's release, not --scene-release";
+/// `--hold-pitch` holds the trial's pitch from its let-go on, so it refuses the scene's own
+/// release, whose clock is not the trial's.
+pub fn check_hold(hold_pitch: bool, scene_release: bool) -> Result<(), Error> {
+    if hold_pitch && scene_release {
+        return Err(Error::Usage(
+            "--hold-pitch holds the trial's pitch from its let-go on: it needs the trial's release, not --scene-release".into(),
+        ));
+    }
+    Ok(())
+}
+
+/// The trial's flight that a simulation released at `release` is compared with (from the
+/// let-go on, or from the start of the throw with the scene's own release), and with
+/// `hold_pitch` the pitch that holds it ([`pitch_hold`]).
+pub fn measured_from(
+    whole: &Trajectory,
+    release: &Release,
+    hold_pitch: bool,
+) -> (Trajectory, Option<PitchHold>) {
+    match release {
+        Release::Trial { let_go } => (
+            whole.from(let_go.t_s),
+            hold_pitch.then(|| pitch_hold(whole, let_go.t_s)),
+        ),
+        Release::Scene => (whole.clone(), None),
+    }
+}
 
 /// The trial's pitch below [`HOLD_BELOW_HZ`] from `let_go` (s on the clock of `whole`, the
 /// trial's whole flight) on, as the pitch a captive flight released then holds. The whole
@@ -348,9 +373,7 @@ pub struct Validation {
 pub fn run(opts: &ValidateOptions) -> Result<Validation, Error> {
     let trial = Trial::read(&opts.mocap, opts.correction)?;
     let whole = trial.trajectory();
-    if opts.hold_pitch && opts.scene_release {
-        return Err(Error::Usage(HOLD_NEEDS_TRIAL_RELEASE.into()));
-    }
+    check_hold(opts.hold_pitch, opts.scene_release)?;
     let (release, sets) = release(&opts.mocap, &whole, &opts.sets, opts.scene_release)?;
     let mut model = cli::load_model(&opts.scene, &sets, opts.duration)?;
     if model.fuselage.clamped {
@@ -359,13 +382,8 @@ pub fn run(opts: &ValidateOptions) -> Result<Validation, Error> {
             opts.scene.display()
         )));
     }
-    let measured = match &release {
-        Release::Trial { let_go } => whole.from(let_go.t_s),
-        Release::Scene => whole.clone(),
-    };
-    if let (true, Release::Trial { let_go }) = (opts.hold_pitch, &release) {
-        model.flight.pitch_hold = Some(pitch_hold(&whole, let_go.t_s));
-    }
+    let (measured, hold) = measured_from(&whole, &release, opts.hold_pitch);
+    model.flight.pitch_hold = hold;
     let result = cli::run_recorded(
         &model,
         Some(&opts.out),
@@ -386,9 +404,10 @@ pub fn run(opts: &ValidateOptions) -> Result<Validation, Error> {
         result.metrics.flight_end.clone(),
     );
     report.release = release;
-    report.loads = loads(opts, &model, &whole)?;
+    let mass = robot_mass(&model)?;
+    report.loads = loads(opts, &model, &whole, mass)?;
     if let Some(hold) = &model.flight.pitch_hold {
-        let weight = robot_mass(&model)? * model.sim.gravity;
+        let weight = mass * model.sim.gravity;
         report.hold = Some(HoldReport::of(&result.run, hold, weight, model.aero.rho));
     }
     report.files.extend(
@@ -434,14 +453,15 @@ pub fn release(
     Ok((Release::Trial { let_go }, sets))
 }
 
-/// The trial's air loads window by window ([`Trajectory::loads`], with the scene's mass), and
-/// the clamped model's at each window's speed and angle of attack, run in parallel.
+/// The trial's air loads window by window ([`Trajectory::loads`], with the scene's robot's
+/// `mass`), and the clamped model's at each window's speed and angle of attack, run in
+/// parallel.
 pub fn loads(
     opts: &ValidateOptions,
     model: &Model,
     measured: &Trajectory,
+    mass: f64,
 ) -> Result<Vec<LoadsRow>, Error> {
-    let mass = robot_mass(model)?;
     let windows: Vec<WindowLoads> = (0..)
         .map(|i| mocap::LET_GO_S + i as f64 * LOADS_WINDOW_S)
         .map_while(|from| measured.loads(from, from + LOADS_WINDOW_S, mass, model.sim.gravity))
