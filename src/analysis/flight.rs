@@ -226,9 +226,11 @@ impl Trajectory {
 /// The band of pitch (degrees) that the wing beats drive: 4-20 Hz, a 2nd-order Butterworth
 /// band-pass run forwards and backwards, so without phase lag.
 fn pitch_band(track: &Track) -> Vec<f64> {
-    let n = track.t.len();
+    let Some(fs) = signal::rate(track.t) else {
+        // A single sample, or none, holds no beat.
+        return vec![0.0; track.t.len()];
+    };
     let pitch_deg: Vec<f64> = track.pitch.iter().map(|p| p.to_degrees()).collect();
-    let fs = (n - 1) as f64 / (track.t[n - 1] - track.t[0]);
     signal::band_pass(&pitch_deg, fs, 4.0, 20.0)
 }
 

@@ -41,6 +41,16 @@ fn filtfilt(x: &[f64], fs: f64, sections: &[(Type<f64>, f64)]) -> (Vec<f64>, f64
     (y, mean)
 }
 
+/// The mean rate of the events at the times `t`, per second: the intervals between the first
+/// and the last over their span (a record's sampling rate; the beats from their maxima).
+/// None with fewer than two times or no span.
+pub fn rate(t: &[f64]) -> Option<f64> {
+    match t {
+        [first, .., last] if last > first => Some((t.len() - 1) as f64 / (last - first)),
+        _ => None,
+    }
+}
+
 /// Frequency of an oscillation about zero: half the number of sign changes per second,
 /// between the first and the last crossing. NaN with fewer than three crossings.
 pub fn zero_crossing_frequency(t: &[f64], x: &[f64]) -> f64 {
@@ -53,8 +63,7 @@ pub fn zero_crossing_frequency(t: &[f64], x: &[f64]) -> f64 {
     if crossings.len() < 3 {
         return f64::NAN;
     }
-    let span = crossings[crossings.len() - 1] - crossings[0];
-    0.5 * (crossings.len() - 1) as f64 / span
+    0.5 * rate(&crossings).unwrap_or(f64::NAN)
 }
 
 /// The least-squares parabola x(t) = c0 + c1 (t - tc) + c2 (t - tc)^2 through the samples:
@@ -87,6 +96,15 @@ pub fn least_squares3(rows: impl Iterator<Item = ([f64; 3], f64)>) -> Option<[f6
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn rate_counts_intervals_over_the_span() {
+        // Uneven intervals: 4 of them over 0.5 s.
+        assert_eq!(rate(&[1.0, 1.1, 1.3, 1.35, 1.5]), Some(8.0));
+        for degenerate in [&[][..], &[2.0], &[2.0, 2.0], &[2.0, 1.0]] {
+            assert_eq!(rate(degenerate), None, "{degenerate:?}");
+        }
+    }
 
     #[test]
     fn band_pass_keeps_the_band_and_removes_the_rest() {

@@ -20,6 +20,7 @@
 use super::error::{create_dir, Error};
 use super::runner as cli;
 use crate::analysis::metrics::Metrics;
+use crate::analysis::signal;
 use crate::model::Model;
 use crate::output::plot::{self, Chart, Legend, Series};
 use crate::output::write_atomic;
@@ -199,10 +200,7 @@ impl StrokeRow {
             .map(|e| e.0)
             .collect();
         let cycles: Vec<f64> = maxima.windows(2).map(|w| 1.0 / (w[1] - w[0])).collect();
-        let beats = match (maxima.first(), maxima.last()) {
-            (Some(a), Some(b)) if maxima.len() >= 2 => (maxima.len() - 1) as f64 / (b - a),
-            _ => m.flap_frequency_hz,
-        };
+        let beats = signal::rate(&maxima).unwrap_or(m.flap_frequency_hz);
         let (lo, hi) = cycles
             .iter()
             .fold((f64::NAN, f64::NAN), |(lo, hi), &f| (f.min(lo), f.max(hi)));

@@ -74,14 +74,11 @@ pub fn measured_from(
 /// edges.
 pub fn pitch_hold(whole: &Trajectory, let_go: f64) -> PitchHold {
     let (t, rpy) = (&whole.t, &whole.rpy);
-    let span = t.last().copied().unwrap_or(0.0) - t.first().copied().unwrap_or(0.0);
-    let fs = if span > 0.0 {
-        (t.len() - 1) as f64 / span
-    } else {
-        1.0
-    };
     let pitch: Vec<f64> = rpy.iter().map(|r| r[1]).collect();
-    let slow = signal::low_pass(&pitch, fs, HOLD_BELOW_HZ);
+    let slow = match signal::rate(t) {
+        Some(fs) => signal::low_pass(&pitch, fs, HOLD_BELOW_HZ),
+        None => pitch,
+    };
     let from = t.partition_point(|&ti| ti < let_go);
     PitchHold {
         t: t[from..].iter().map(|ti| ti - let_go).collect(),
@@ -144,7 +141,7 @@ pub fn missing_moment(samples: &[Sample], rho: f64) -> Option<MissingMoment> {
     if n < 10 || end <= 2.0 * MISSING_MOMENT_EDGE_S {
         return None;
     }
-    let fs = (n - 1) as f64 / end;
+    let fs = signal::rate(&samples.iter().map(|s| s.t).collect::<Vec<_>>())?;
     let slow = |f: &dyn Fn(&Sample) -> f64| {
         signal::low_pass(
             &samples.iter().map(f).collect::<Vec<_>>(),
@@ -502,10 +499,7 @@ pub fn stroke_frequencies(run: &Run) -> [f64; 2] {
             .filter(|(t, _, is_max)| *is_max && *t >= from && *t <= to)
             .map(|e| e.0)
             .collect();
-        match maxima.as_slice() {
-            [first, .., last] => (maxima.len() - 1) as f64 / (last - first),
-            _ => f64::NAN,
-        }
+        signal::rate(&maxima).unwrap_or(f64::NAN)
     };
     [between(0.0, end / 3.0), between(end - end / 3.0, end)]
 }
