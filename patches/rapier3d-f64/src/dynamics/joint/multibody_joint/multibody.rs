@@ -951,7 +951,13 @@ impl Multibody {
                 // [c1 - c0].gcross() * (JDot + JDot/u * qdot)"
                 let shift_cross_tr = vect_to_na(link.shift02).gcross_matrix_tr();
                 let parent_cols = &tree_cols[tree_ranges[parent_id].0..tree_ranges[parent_id].1];
-                gemm_cols(coriolis_v, 1.0, &shift_cross_tr, parent_coriolis_w, parent_cols);
+                gemm_cols(
+                    coriolis_v,
+                    1.0,
+                    &shift_cross_tr,
+                    parent_coriolis_w,
+                    parent_cols,
+                );
 
                 // JDot (but the 2.0 originates from the sum of two identical terms in JDot and JDot/u * gdot)
                 let dvel_cross = vect_to_na(
@@ -1907,6 +1913,40 @@ impl IndexSequence {
     }
 }
 
+/// `m += J^T a J` where `J` is zero outside the columns `cols`: the dense `quadform` over
+/// those columns alone: the same products, nothing added for the zeros.
+fn sparse_quadform(
+    m: &mut DMatrix<Real>,
+    a: &SMatrix<Real, SPATIAL_DIM, SPATIAL_DIM>,
+    j: &Jacobian<Real>,
+    cols: &[usize],
+) {
+    for &cb in cols {
+        let aj = a * j.column(cb);
+        for &ca in cols {
+            m[(ca, cb)] += j.column(ca).dot(&aj);
+        }
+    }
+}
+
+/// `out += alpha a b` on the columns `cols` alone, column by column as `gemm` does it for
+/// three rows: where `b` is zero outside `cols` this is the whole product.
+fn gemm_cols<S1, S2, S3>(
+    out: &mut na::Matrix<Real, na::U3, Dyn, S1>,
+    alpha: Real,
+    a: &na::Matrix<Real, na::U3, na::U3, S2>,
+    b: &na::Matrix<Real, na::U3, Dyn, S3>,
+    cols: &[usize],
+) where
+    S1: StorageMut<Real, na::U3, Dyn>,
+    S2: na::Storage<Real, na::U3, na::U3>,
+    S3: na::Storage<Real, na::U3, Dyn>,
+{
+    for &c in cols {
+        out.column_mut(c).gemv(alpha, a, &b.column(c), 1.0);
+    }
+}
+
 #[cfg(test)]
 mod test {
     use super::IndexSequence;
@@ -2105,39 +2145,5 @@ mod test {
             vec,
             DVector::from(vec![0.0, 10.0, 0.0, 0.0, 0.0, 50.0, 60.0, 0.0, 80.0, 0.0])
         );
-    }
-}
-
-/// `m += J^T a J` where `J` is zero outside the columns `cols`: the dense `quadform` over
-/// those columns alone: the same products, nothing added for the zeros.
-fn sparse_quadform(
-    m: &mut DMatrix<Real>,
-    a: &SMatrix<Real, SPATIAL_DIM, SPATIAL_DIM>,
-    j: &Jacobian<Real>,
-    cols: &[usize],
-) {
-    for &cb in cols {
-        let aj = a * j.column(cb);
-        for &ca in cols {
-            m[(ca, cb)] += j.column(ca).dot(&aj);
-        }
-    }
-}
-
-/// `out += alpha a b` on the columns `cols` alone, column by column as `gemm` does it for
-/// three rows: where `b` is zero outside `cols` this is the whole product.
-fn gemm_cols<S1, S2, S3>(
-    out: &mut na::Matrix<Real, na::U3, Dyn, S1>,
-    alpha: Real,
-    a: &na::Matrix<Real, na::U3, na::U3, S2>,
-    b: &na::Matrix<Real, na::U3, Dyn, S3>,
-    cols: &[usize],
-) where
-    S1: StorageMut<Real, na::U3, Dyn>,
-    S2: na::Storage<Real, na::U3, na::U3>,
-    S3: na::Storage<Real, na::U3, Dyn>,
-{
-    for &c in cols {
-        out.column_mut(c).gemv(alpha, a, &b.column(c), 1.0);
     }
 }
