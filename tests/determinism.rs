@@ -31,14 +31,6 @@ fn run(scene: &str, sets: &[&str], out: &Path) -> serde_json::Value {
     serde_json::from_str(line).unwrap()
 }
 
-fn without_wall_clock(mut v: serde_json::Value) -> serde_json::Value {
-    let m = v.as_object_mut().unwrap();
-    for k in ["wall_s", "real_time_factor"] {
-        assert!(m.remove(k).is_some(), "metrics lost `{k}`");
-    }
-    v
-}
-
 fn twice(tag: &str, scene: &str, sets: &[&str], name: &str) {
     let dir = |i: usize| -> PathBuf { common::temp_dir(&format!("determinism-{tag}-{i}")) };
     let (a, b) = (dir(1), dir(2));
@@ -49,8 +41,8 @@ fn twice(tag: &str, scene: &str, sets: &[&str], name: &str) {
     assert!(csv_a.len() > 1000, "{tag}: CSV of {} bytes", csv_a.len());
     assert!(csv_a == csv_b, "{tag}: the two runs' CSVs differ");
     assert_eq!(
-        without_wall_clock(ma),
-        without_wall_clock(mb),
+        common::without_wall_clock(ma),
+        common::without_wall_clock(mb),
         "{tag}: metrics differ"
     );
     let _ = std::fs::remove_dir_all(&a);

@@ -50,8 +50,9 @@ fn reference(name: &str) -> String {
 }
 
 fn close(what: &str, a: f64, b: f64) {
+    let same = a == b || (a.is_nan() && b.is_nan());
     assert!(
-        (a - b).abs() <= 1e-12 * a.abs().max(b.abs()) + 1e-300,
+        same || (a - b).abs() <= 1e-12 * a.abs().max(b.abs()),
         "{what}: {a:e} with the patch, {b:e} upstream"
     );
 }
@@ -60,11 +61,9 @@ fn same(scene: &str) {
     let (metrics, csv) = run(scene);
     let want: serde_json::Value =
         serde_json::from_str(&reference(&format!("{scene}.json"))).unwrap();
+    let metrics = common::without_wall_clock(metrics);
     let (got, want) = (metrics.as_object().unwrap(), want.as_object().unwrap());
-    let mut keys: Vec<_> = got
-        .keys()
-        .filter(|k| *k != "wall_s" && *k != "real_time_factor")
-        .collect();
+    let mut keys: Vec<_> = got.keys().collect();
     keys.sort();
     let mut wanted: Vec<_> = want.keys().collect();
     wanted.sort();

@@ -58,3 +58,13 @@ pub fn nothing_written(dir: &Path) -> bool {
         Err(_) => true,
     }
 }
+
+/// `brb run --json`'s metrics without the fields that time the run on the machine
+/// (`wall_s`, `real_time_factor`), which must be there.
+pub fn without_wall_clock(mut v: serde_json::Value) -> serde_json::Value {
+    let m = v.as_object_mut().expect("a JSON object");
+    for k in ["wall_s", "real_time_factor"] {
+        assert!(m.remove(k).is_some(), "metrics lost `{k}`");
+    }
+    v
+}
