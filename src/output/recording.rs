@@ -899,9 +899,8 @@ impl Recorder {
                 let free = sim.model.aero.strips.iter().zip(&sim.aero.strips[i]);
                 for (strip, force) in free.filter(|(s, _)| !s.tied) {
                     // The chord turned by the last step's twist, in the wing's pose now.
-                    let (s, c) = force.twist.sin_cos();
-                    let chord = frame.chord * c + frame.normal * (force.downstream * s);
-                    let edge = rb.translation() + frame.span * strip.r + chord * strip.chord;
+                    let turned = frame.turned(force.twist, force.downstream);
+                    let edge = aero::chord_point(rb.translation(), &turned, strip, 1.0);
                     f.edges[i].push(f32s(edge.to_array()));
                 }
             }

@@ -127,6 +127,19 @@ pub struct StripFrame {
     pub normal: Vector,
 }
 
+impl StripFrame {
+    /// The frame turned about the span by the membrane's twist `delta`, its trailing edge
+    /// towards the face `side` (+1 along the normal, -1 against it: [`StripForce::downstream`]).
+    pub fn turned(&self, delta: f64, side: f64) -> StripFrame {
+        let (s, c) = delta.sin_cos();
+        StripFrame {
+            span: self.span,
+            chord: self.chord * c + self.normal * (side * s),
+            normal: self.normal * c - self.chord * (side * s),
+        }
+    }
+}
+
 /// Eqs. (13)-(14) on one strip of area `area` with air velocity `air` relative to it.
 /// `fixed_alpha` is the paper's mode: coefficients at that angle, the strip taken to pitch
 /// with its leading edge first, so lift points to the leading-edge side.
@@ -210,8 +223,7 @@ pub fn give(
         return rigid;
     }
     let side = across.signum();
-    let n_s = frame.normal * side;
-    let axis = frame.chord.cross(n_s);
+    let axis = frame.chord.cross(frame.normal * side);
     let max = if air.dot(frame.chord) >= 0.0 {
         rigid.alpha
     } else {
@@ -222,13 +234,7 @@ pub fn give(
         if delta == 0.0 {
             return (0.0, moment(&rigid), rigid);
         }
-        let (s, c) = delta.sin_cos();
-        let turned = StripFrame {
-            span: frame.span,
-            chord: frame.chord * c + n_s * s,
-            normal: frame.normal * c - frame.chord * (side * s),
-        };
-        let mut f = load(&turned);
+        let mut f = load(&frame.turned(delta, side));
         f.twist = delta;
         f.downstream = side;
         (delta, moment(&f) - k * delta, f)
@@ -719,7 +725,7 @@ fn quarter_chord(origin: Vector, f: &StripFrame, s: &Strip) -> Vector {
 }
 
 /// The point of a strip `fraction` of its chord behind the spar (its leading edge).
-fn chord_point(origin: Vector, f: &StripFrame, s: &Strip, fraction: f64) -> Vector {
+pub fn chord_point(origin: Vector, f: &StripFrame, s: &Strip, fraction: f64) -> Vector {
     origin + f.span * s.r + f.chord * (fraction * s.chord)
 }
 
