@@ -80,11 +80,20 @@ fn names_one_of(stderr: &str, quantities: &[&str], hint: &str) {
 
 /// The example: a hinge stiffness of 1e3 N m/rad (1e6 mN m/rad). The hinges' rest
 /// is the flat thorax, so released at the top dead centre they hold about 1.1 kJ, which snaps
-/// the linkage within a millisecond: faster than the step can follow. The energy watch
-/// catches the energy the solver then makes or loses, and says which.
+/// the linkage within a millisecond: faster than a step sized by the crank's turn alone can
+/// follow. The energy watch catches the energy the solver then makes or loses, and says
+/// which. (The robot file's rule, which also bounds the crank angle's error, shortens the
+/// step through the snap and follows it: `the_crank_error_rule_follows_a_snapping_thorax`.)
 #[test]
 fn a_stiff_thorax_is_stopped_by_the_energy_watch() {
-    let d = diverge("stiff", &["thorax.k_mnm_per_rad=1e6"]);
+    let d = diverge(
+        "stiff",
+        &[
+            "thorax.k_mnm_per_rad=1e6",
+            "sim.step_rule=crank_turn",
+            "sim.max_crank_step_deg=0.5",
+        ],
+    );
     let t = t_of(&d.stderr);
     assert!(t > 0.0 && t < 1e-3, "caught at t = {t} s: {}", d.stderr);
     names_one_of(

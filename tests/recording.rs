@@ -393,7 +393,7 @@ fn a_failed_run_leaves_no_rrd_under_its_final_name() {
         "failed",
         "scenes/bench-undulating.toml",
         "0.05",
-        &["--set", "thorax.k_mnm_per_rad=1e6"],
+        &["--set", "thorax.k_mnm_per_rad=1e9"],
         |dir| std::fs::write(dir.join("bench-undulating.rrd"), b"an earlier run").unwrap(),
     );
     let stderr = String::from_utf8_lossy(&o.stderr);

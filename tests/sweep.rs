@@ -209,7 +209,7 @@ fn a_diverging_run_is_a_row_and_the_others_still_run() {
         &[
             BENCH,
             "--vary",
-            "thorax.k_mnm_per_rad=1:1e6:2",
+            "thorax.k_mnm_per_rad=1:1e9:2",
             "--duration",
             "0.002",
         ],

@@ -52,6 +52,20 @@ pub enum SliderLayout {
     Rod,
 }
 
+/// What sizes a step, below `sim.dt_s` (src/sim/simulation.rs, `Simulation::step_size`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StepRule {
+    /// The crank turns at most `sim.max_crank_step_deg` per step: short steps wherever it
+    /// turns fast.
+    CrankTurn,
+    /// As `crank_turn`, and the crank angle's local error, half its acceleration times the
+    /// step squared, stays below `sim.max_crank_error_deg`: short steps where the crank whips
+    /// through a dead centre, longer ones between, where the turn limit alone is left to bound
+    /// the loop closures' drift.
+    CrankError,
+}
+
 /// Where the blade-element coefficients take their angle of attack from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]

@@ -19,7 +19,7 @@ pub(crate) mod planform;
 pub mod plate;
 
 pub use kinds::{
-    AbdomenConfig, AeroModel, AoaMode, CentreOfPressure, CoefficientLaw, SliderLayout,
+    AbdomenConfig, AeroModel, AoaMode, CentreOfPressure, CoefficientLaw, SliderLayout, StepRule,
 };
 pub use linkage::Configuration;
 pub use parts::{

@@ -6,7 +6,7 @@
 //! `scene::compile`, and nowhere else.
 
 use super::kinds::{
-    AbdomenConfig, AeroModel, AoaMode, CentreOfPressure, CoefficientLaw, SliderLayout,
+    AbdomenConfig, AeroModel, AoaMode, CentreOfPressure, CoefficientLaw, SliderLayout, StepRule,
 };
 use super::planform;
 use crate::rapier::prelude::Vector;
@@ -281,6 +281,9 @@ pub struct SimParams {
     pub record_every: usize,
     pub max_loop_drift: f64,
     pub max_crank_step: f64,
+    pub step_rule: StepRule,
+    /// rad; read only with [`StepRule::CrankError`].
+    pub max_crank_error: f64,
     pub slider_layout: SliderLayout,
     pub conserve_momentum: bool,
 }

@@ -141,6 +141,8 @@ pub fn compile(loaded: &LoadedScene) -> Result<Model, SceneError> {
         record_every: every(sim_s.record_hz),
         max_loop_drift: sim_s.max_loop_drift_mm * MM,
         max_crank_step: sim_s.max_crank_step_deg.to_radians(),
+        step_rule: sim_s.step_rule,
+        max_crank_error: sim_s.max_crank_error_deg.to_radians(),
         slider_layout: sim_s.slider_layout,
         conserve_momentum: sim_s.conserve_momentum,
     };

@@ -3,7 +3,7 @@
 //! required unless it has a default here; unknown keys are refused.
 
 use crate::model::{
-    AbdomenConfig, AeroModel, AoaMode, CentreOfPressure, CoefficientLaw, SliderLayout,
+    AbdomenConfig, AeroModel, AoaMode, CentreOfPressure, CoefficientLaw, SliderLayout, StepRule,
 };
 use serde::{Deserialize, Serialize};
 
@@ -260,6 +260,12 @@ pub struct Sim {
     /// Largest crank rotation in one step: near the crank's dead centres the light crank
     /// whips round, and the step shrinks so that it turns at most this much.
     pub max_crank_step_deg: f64,
+    /// What else sizes a step: `crank_turn` (the turn limit alone) or `crank_error` (and the
+    /// crank angle's local error).
+    pub step_rule: StepRule,
+    /// With `step_rule = "crank_error"`: the largest local error of the crank's angle in one
+    /// step, half its acceleration times the step squared.
+    pub max_crank_error_deg: f64,
     /// Where the tree is cut to close the crank-slider loop.
     pub slider_layout: SliderLayout,
     /// In free flight, restore after every step the momentum and angular momentum that the

@@ -34,6 +34,7 @@ fn name_ok(name: &str) -> bool {
 /// | `sim.substeps` | 1 to 64 | |
 /// | `sim.pgs_iterations` | 1 to 256 | |
 /// | `sim.max_crank_step_deg` | (0, 10] | larger steps skip the dead-centre passages |
+/// | `sim.max_crank_error_deg` | (0, 10] | |
 /// | `sim.max_loop_drift_mm` | (0, 10] mm | |
 /// | `aero.lift_scale`, `aero.drag_scale` | (0, 10] | |
 /// | `fuselage.com_height_mm` | [-200, 200] mm | no farther from D than about a wing's span |
@@ -60,7 +61,7 @@ pub(super) fn validate(s: &LoadedScene) -> Result<(), SceneError> {
 /// Every number finite; lengths, masses and rates positive; the bounded ones in range.
 fn values(s: &LoadedScene) -> Result<(), SceneError> {
     let sc = &s.scene;
-    let positive: [(&str, f64); 37] = [
+    let positive: [(&str, f64); 38] = [
         ("thorax.l1_mm", sc.thorax.l1_mm),
         ("thorax.l2_mm", sc.thorax.l2_mm),
         ("thorax.l3_mm", sc.thorax.l3_mm),
@@ -97,6 +98,7 @@ fn values(s: &LoadedScene) -> Result<(), SceneError> {
         ("abdomen.ring_diameter_mm", sc.abdomen.ring_diameter_mm),
         ("sim.dt_s", sc.sim.dt_s),
         ("sim.max_crank_step_deg", sc.sim.max_crank_step_deg),
+        ("sim.max_crank_error_deg", sc.sim.max_crank_error_deg),
         ("sim.record_hz", sc.sim.record_hz),
     ];
     for (key, v) in positive {
@@ -158,6 +160,14 @@ fn values(s: &LoadedScene) -> Result<(), SceneError> {
         (
             "sim.max_crank_step_deg",
             sc.sim.max_crank_step_deg,
+            0.0,
+            10.0,
+            true,
+            "deg",
+        ),
+        (
+            "sim.max_crank_error_deg",
+            sc.sim.max_crank_error_deg,
             0.0,
             10.0,
             true,

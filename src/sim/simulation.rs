@@ -14,7 +14,7 @@ use super::momentum::{ExternalRate, Momentum};
 use super::probe::{self, Sample};
 use super::turning::{TurningPoints, TURNING_BAND};
 use super::watch::{Watch, Watched, Work};
-use crate::model::Model;
+use crate::model::{Model, StepRule};
 use crate::rapier::prelude::*;
 use crate::world::{crank, World};
 
@@ -23,6 +23,14 @@ use crate::world::{crank, World};
 /// the wings, and the loop closures lose energy over that long step (docs/accuracy.md); a
 /// step no more than twice the last follows the crank up instead.
 pub const MAX_STEP_GROWTH: f64 = 2.0;
+
+/// With `sim.step_rule = "crank_error"`, how fast the crank's acceleration that sizes the
+/// step may fall, per step. Through a dead centre the acceleration changes sign, and a step
+/// sized by its value at the crossing alone would jump while the crank still whips; held,
+/// the step the error sets grows by at most 1/sqrt(0.8), 12 %, a step. Without the hold, the flight
+/// scenes released at a dead centre into the trials' winds were stopped by the energy watch
+/// within a millisecond in 20 of 24 settings of the rule; with it, in none (docs/accuracy.md).
+pub const ACCELERATION_HOLD: f64 = 0.8;
 
 /// A running simulation: the immutable model, the world, and the integrals the stages keep.
 pub struct Simulation<'m> {
@@ -35,7 +43,9 @@ pub struct Simulation<'m> {
     crank_wrapped: f64,
     work: Work,
     band_torque: f64,
-    /// The crank's angular acceleration over the last step, rad/s^2, for the next step's size.
+    /// The crank's angular acceleration over the last step, rad/s^2, for the next step's size:
+    /// as measured (`crank_turn`) or its magnitude held by [`ACCELERATION_HOLD`]
+    /// (`crank_error`).
     crank_acceleration: f64,
     /// The last step's length, for [`MAX_STEP_GROWTH`].
     last_dt: f64,
@@ -209,9 +219,10 @@ impl<'m> Simulation<'m> {
 
     /// The step, shortened while the crank whips through a dead centre: at most
     /// `max_crank_step` of crank turn, predicted from its rate and its acceleration over the
-    /// last step (at the first, the band's torque on the crank alone), and at most
-    /// [`MAX_STEP_GROWTH`] times the last step. The last step ends the run on time, taking in
-    /// a sliver shorter than the shortest step.
+    /// last step (at the first, the band's torque on the crank alone); with
+    /// [`StepRule::CrankError`], also at most `max_crank_error` of the crank angle's local
+    /// error; and at most [`MAX_STEP_GROWTH`] times the last step. The last step ends the run
+    /// on time, taking in a sliver shorter than the shortest step.
     fn step_size(&self, crank_rate: f64) -> f64 {
         let m = self.model;
         let shortest = m.sim.dt * 1e-3;
@@ -226,6 +237,14 @@ impl<'m> Simulation<'m> {
             2.0 * turn / (rate + (rate * rate + 2.0 * acc * turn).sqrt())
         } else {
             turn / rate.max(1e-12)
+        };
+        // A step that takes the crank's rate as constant over it misses acc dt^2 / 2 of its
+        // angle: the local error of a first-order step.
+        let dt = match m.sim.step_rule {
+            StepRule::CrankError if acc > 1e-12 => {
+                dt.min((2.0 * m.sim.max_crank_error / acc).sqrt())
+            }
+            _ => dt,
         };
         let mut dt = dt.clamp(shortest, m.sim.dt);
         if self.steps > 0 {
@@ -274,7 +293,11 @@ impl<'m> Simulation<'m> {
         // The implicit loss torque is -c times the crank's rate at the end of the step.
         let rate_after = w.crank_rate();
         self.work.loss -= m.band.damping * rate_after * dphi;
-        self.crank_acceleration = (rate_after - before.crank_rate) / dt;
+        let acc = (rate_after - before.crank_rate) / dt;
+        self.crank_acceleration = match m.sim.step_rule {
+            StepRule::CrankTurn => acc,
+            StepRule::CrankError => acc.abs().max(ACCELERATION_HOLD * self.crank_acceleration),
+        };
         let air = before.loaded.iter().zip(&self.aero.wrenches);
         for ((h, (f, tau)), (v0, w0)) in air.zip(&before.velocities) {
             // The wrench is constant over the step: its work uses the mean velocity.
