@@ -28,9 +28,9 @@ pub const MAX_STEP_GROWTH: f64 = 2.0;
 /// step may fall, per step. Through a dead centre the acceleration changes sign, and a step
 /// sized by its value at the crossing alone would jump while the crank still whips; held,
 /// the step the error sets grows by at most 1/sqrt(0.8), 12 %, a step. Without the hold,
-/// the flight scenes released at a dead centre into the trials' winds were stopped by the
-/// energy watch within a millisecond in 20 of 24 settings of the rule; with it, in none
-/// (docs/accuracy.md).
+/// the flight scenes and their load windows, released at a dead centre (the windows into the
+/// trials' winds), were stopped by the energy watch in 20 of 24 settings of the rule; with
+/// it, in none (docs/accuracy.md).
 pub const ACCELERATION_HOLD: f64 = 0.8;
 
 /// A running simulation: the immutable model, the world, and the integrals the stages keep.
