@@ -6,36 +6,13 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
-
-/// Runs `brb run SCENE --duration 0.1 --json` into `out`; returns the JSON metrics line.
-fn run(scene: &str, sets: &[&str], out: &Path) -> serde_json::Value {
-    let _ = std::fs::remove_dir_all(out);
-    let mut args = vec![
-        "run".to_string(),
-        scene.to_string(),
-        "--duration".into(),
-        "0.1".into(),
-        "--json".into(),
-        "--out".into(),
-        out.display().to_string(),
-    ];
-    for s in sets {
-        args.push("--set".into());
-        args.push(s.to_string());
-    }
-    let o = common::brb(&args);
-    assert!(o.status.success(), "{args:?}: {}", common::stderr(&o));
-    let stdout = String::from_utf8(o.stdout).unwrap();
-    let line = stdout.lines().next().expect("one JSON line");
-    serde_json::from_str(line).unwrap()
-}
+use std::path::PathBuf;
 
 fn twice(tag: &str, scene: &str, sets: &[&str], name: &str) {
     let dir = |i: usize| -> PathBuf { common::temp_dir(&format!("determinism-{tag}-{i}")) };
     let (a, b) = (dir(1), dir(2));
-    let ma = run(scene, sets, &a);
-    let mb = run(scene, sets, &b);
+    let ma = common::run_json(scene, "0.1", sets, &a, true);
+    let mb = common::run_json(scene, "0.1", sets, &b, true);
     let csv_a = std::fs::read(a.join(format!("{name}.csv"))).unwrap();
     let csv_b = std::fs::read(b.join(format!("{name}.csv"))).unwrap();
     assert!(csv_a.len() > 1000, "{tag}: CSV of {} bytes", csv_a.len());

@@ -21,21 +21,8 @@ use std::path::Path;
 /// metrics and the CSV's header and last row.
 fn run(scene: &str) -> (serde_json::Value, String) {
     let out = common::temp_dir(&format!("rapier-patch-{scene}"));
-    let _ = std::fs::remove_dir_all(&out);
     let path = format!("scenes/{scene}.toml");
-    let o = common::brb([
-        "run",
-        &path,
-        "--duration",
-        "0.1",
-        "--json",
-        "--no-record",
-        "--out",
-        &out.display().to_string(),
-    ]);
-    assert!(o.status.success(), "{scene}: {}", common::stderr(&o));
-    let stdout = String::from_utf8(o.stdout).unwrap();
-    let metrics = serde_json::from_str(stdout.lines().next().expect("one JSON line")).unwrap();
+    let metrics = common::run_json(&path, "0.1", &[], &out, false);
     let csv = std::fs::read_to_string(out.join(format!("{scene}.csv"))).unwrap();
     let mut lines = csv.lines();
     let header = lines.next().expect("a header");

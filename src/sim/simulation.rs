@@ -44,9 +44,8 @@ pub struct Simulation<'m> {
     crank_wrapped: f64,
     work: Work,
     band_torque: f64,
-    /// The crank's angular acceleration over the last step, rad/s^2, for the next step's size:
-    /// as measured (`crank_turn`) or its magnitude held by [`ACCELERATION_HOLD`]
-    /// (`crank_error`).
+    /// The magnitude of the crank's angular acceleration over the last step, rad/s^2, for the
+    /// next step's size; with `crank_error`, held by [`ACCELERATION_HOLD`].
     crank_acceleration: f64,
     /// The last step's length, for [`MAX_STEP_GROWTH`].
     last_dt: f64,
@@ -294,11 +293,12 @@ impl<'m> Simulation<'m> {
         // The implicit loss torque is -c times the crank's rate at the end of the step.
         let rate_after = w.crank_rate();
         self.work.loss -= m.band.damping * rate_after * dphi;
-        let acc = (rate_after - before.crank_rate) / dt;
-        self.crank_acceleration = match m.sim.step_rule {
-            StepRule::CrankTurn => acc,
-            StepRule::CrankError => acc.abs().max(ACCELERATION_HOLD * self.crank_acceleration),
+        let hold = match m.sim.step_rule {
+            StepRule::CrankTurn => 0.0,
+            StepRule::CrankError => ACCELERATION_HOLD,
         };
+        let acc = ((rate_after - before.crank_rate) / dt).abs();
+        self.crank_acceleration = acc.max(hold * self.crank_acceleration);
         let air = before.loaded.iter().zip(&self.aero.wrenches);
         for ((h, (f, tau)), (v0, w0)) in air.zip(&before.velocities) {
             // The wrench is constant over the step: its work uses the mean velocity.

@@ -59,6 +59,39 @@ pub fn nothing_written(dir: &Path) -> bool {
     }
 }
 
+/// `brb run SCENE --duration D --json --out OUT` (and `--no-record` unless `record`) with
+/// `sets`, into a fresh `out`: asserts it succeeded and returns its metrics, the first line.
+pub fn run_json(
+    scene: &str,
+    duration: &str,
+    sets: &[&str],
+    out: &Path,
+    record: bool,
+) -> serde_json::Value {
+    let _ = std::fs::remove_dir_all(out);
+    let mut args = vec![
+        "run".to_string(),
+        scene.to_string(),
+        "--duration".into(),
+        duration.into(),
+        "--json".into(),
+        "--out".into(),
+        out.display().to_string(),
+    ];
+    if !record {
+        args.push("--no-record".into());
+    }
+    for s in sets {
+        args.push("--set".into());
+        args.push(s.to_string());
+    }
+    let o = brb(&args);
+    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    let stdout = String::from_utf8(o.stdout).unwrap();
+    let line = stdout.lines().next().expect("one JSON line");
+    serde_json::from_str(line).unwrap()
+}
+
 /// `brb run --json`'s metrics without the fields that time the run on the machine
 /// (`wall_s`, `real_time_factor`), which must be there.
 pub fn without_wall_clock(mut v: serde_json::Value) -> serde_json::Value {
