@@ -1,4 +1,5 @@
-//! One simulated second of free flight (flight-undulating, from release), on one core: the
+//! One simulated second of free flight (flight-undulating, from release, without the hand's
+//! throw before it, which adds 0.2 s of simulated time to every flight), on one core: the
 //! run alone, and the run recorded to an `.rrd` file as `brb run` does by default; and the
 //! same second with the single fitted factor's loads (scenes/fitted-loads/, a rigid membrane:
 //! the flight scenes before the coefficients by regime), alone.
@@ -56,8 +57,11 @@ fn free_flight(c: &mut Criterion) {
 }
 
 fn flight_model(scene: &str, duration: f64) -> brb::model::Model {
-    let loaded =
-        brb::scene::load(Path::new(scene), &[format!("sim.duration_s={duration}")]).unwrap();
+    let sets = [
+        format!("sim.duration_s={duration}"),
+        "flight.throw_s=0".to_string(),
+    ];
+    let loaded = brb::scene::load(Path::new(scene), &sets).unwrap();
     brb::scene::compile(&loaded).unwrap()
 }
 

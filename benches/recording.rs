@@ -17,7 +17,11 @@ use std::time::{Duration, Instant};
 fn model(duration: f64) -> brb::model::Model {
     let loaded = brb::scene::load(
         Path::new("scenes/flight-undulating.toml"),
-        &[format!("sim.duration_s={duration}")],
+        // The throw before the release is simulated but not recorded.
+        &[
+            format!("sim.duration_s={duration}"),
+            "flight.throw_s=0".to_string(),
+        ],
     )
     .unwrap();
     brb::scene::compile(&loaded).unwrap()

@@ -175,7 +175,8 @@ enum Command {
         /// A folder of motion-capture trials named after the abdomen configurations
         /// (`none.csv`, `fixed.csv`, `undulating.csv`): each scene flies from its trial's
         /// let-go state, and the trial stands beside it in the table, the plots and the
-        /// recording.
+        /// recording. With --vary, each also flies from its let-go at each point, over keys
+        /// the let-go does not set (crank.start_deg: where in the beat it is let go).
         #[arg(long, value_name = "DIR")]
         mocap: Option<PathBuf>,
         /// How the trials' reference attitude quat_avg is removed (see `brb validate`).

@@ -282,8 +282,9 @@ fn the_release_ensemble_pairs_each_release() {
 
 /// `brb compare --mocap DIR`: each scene flown from its trial's let-go, the trial's column
 /// after the scene's with the trial's own metrics from then on, in the table and the JSON;
-/// with `--hold-pitch` each held to its trial's pitch; a missing trial, `--vary` beside it or
-/// `--hold-pitch` without trials is refused before anything runs.
+/// with `--hold-pitch` each held to its trial's pitch; with `--vary` over a key the let-go does
+/// not set, each flown again from its let-go; a missing trial, `--vary` over a key the let-go
+/// sets or `--hold-pitch` without trials is refused before anything runs.
 #[test]
 fn compare_sets_each_trial_beside_its_scene() {
     let out = tmp("trials");
@@ -354,6 +355,62 @@ fn compare_sets_each_trial_beside_its_scene() {
     for k in 0..3 {
         assert_eq!(json["trials"][k]["pitch_held"], true);
     }
+    // `--vary` beside them, over a key the let-go does not set: each scene flown again from
+    // its trial's let-go at each value, so the run at the scene's own value is its flight.
+    let varied = tmp("trials-varied");
+    let o = compare(
+        &varied,
+        &[
+            "--mocap",
+            "assets/mocap",
+            "--vary",
+            "crank.start_deg=0:90:2",
+            "--json",
+            "--no-record",
+        ],
+    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let flown: Vec<&str> = json["ensemble"]["scenes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_str().unwrap())
+        .collect();
+    assert_eq!(flown, ["flight-none", "flight-fixed", "flight-undulating"]);
+    let distance = &json["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["metric"] == "forward_distance_m")
+        .unwrap()["values"];
+    let mut csv = csv::Reader::from_path(varied.join("ensemble.csv")).unwrap();
+    let header = csv.headers().unwrap().clone();
+    let column = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let (scene, start, dist) = (
+        column("scene"),
+        column("crank.start_deg"),
+        column("forward_distance_m"),
+    );
+    let mut checked = 0;
+    for row in csv.records() {
+        let row = row.unwrap();
+        if row[start].parse::<f64>().unwrap() != 0.0 {
+            continue;
+        }
+        let k = flown.iter().position(|f| *f == &row[scene]).unwrap();
+        let (got, want) = (
+            row[dist].parse::<f64>().unwrap(),
+            distance[2 * k].as_f64().unwrap(),
+        );
+        assert!(
+            (got - want).abs() <= 1e-9 * want.abs(),
+            "{}: {got} vs {want}",
+            &row[scene]
+        );
+        checked += 1;
+    }
+    assert_eq!(checked, 3);
 
     let bad = tmp("trials-bad");
     // A pitch to hold needs its trial.

@@ -49,11 +49,13 @@ const RAW: &str = "sim.conserve_momentum=false";
 /// Largest change over 0.2 s, gravity and air off, of the centre of mass's velocity (m/s)
 /// and of the angular momentum about it (kg m^2/s), and the release angular momentum.
 fn momentum_drift(sets: &[&str]) -> (f64, f64, Vector) {
+    // Released rigid, without the throw's beats: the angular momentum is the pitch rate's.
     let mut all = vec![
         "aero.model=none",
         "aero.body_drag=false",
         "sim.gravity_m_s2=0",
         "sim.duration_s=0.2",
+        "flight.throw_s=0",
     ];
     all.extend_from_slice(sets);
     let m = model(FLIGHT, &all);
@@ -386,7 +388,7 @@ fn pitch_oscillation_and_frequency_curves_follow_the_track() {
 #[test]
 fn release_pitch_sets_the_first_attitude() {
     let release = |sets: &[&str]| {
-        let mut all = vec!["sim.duration_s=0.001"];
+        let mut all = vec!["sim.duration_s=0.001", "flight.throw_s=0"];
         all.extend_from_slice(sets);
         let m = model(FLIGHT, &all);
         let sim = brb::sim::Simulation::new(&m).unwrap();
@@ -555,4 +557,92 @@ fn pitch_hold_follows_its_pitch_and_takes_the_airs_moment() {
         apart < 2.5e-3 * flown,
         "the held flight depends on the servo: {apart:.4} m apart"
     );
+}
+
+/// `flight.throw_s`: the hand carries the robot from rest along a uniformly accelerated path
+/// to the release state while the band, let go as the throw starts, drives the wings. At the
+/// let-go, the clock's zero, the robot frame is where a release without a throw puts it, at
+/// its pitch, moving at its velocity and pitch rate, within what the wing beats shake a 50 Hz
+/// grip by (over throws of 0.17-0.23 s: 0.2 mm, 0.2 deg, 16 mm/s, and 17 deg/s, the beats'
+/// second harmonic rocking the fuselage); the crank is turning and the band has unwound what
+/// the throw's beats took.
+#[test]
+fn a_throw_hands_over_the_release_state_with_the_wings_beating() {
+    use brb::sim::hand::Throw;
+    let throw_s = 0.2;
+    let sets = [
+        "flight.release_pitch_deg=-28",
+        "flight.release_pitch_rate_deg_s=-40",
+        "sim.duration_s=0.001",
+    ];
+    let mut plain_sets = sets.to_vec();
+    plain_sets.push("flight.throw_s=0");
+    let plain = model(FLIGHT, &plain_sets);
+    let throw = format!("flight.throw_s={throw_s}");
+    let mut thrown_sets = sets.to_vec();
+    thrown_sets.push(&throw);
+    let thrown = model(FLIGHT, &thrown_sets);
+
+    // The path: at rest where it starts, half the release velocity half-way through, and the
+    // release state at the let-go; the distance covered is the mean speed's.
+    let release = Vector::new(0.0, 0.0, plain.flight.release_height);
+    let path = Throw::new(&thrown.flight, release).unwrap();
+    let v = thrown.flight.release_velocity;
+    let q = thrown.flight.release_pitch_rate;
+    let (start, v0, w0) = path.at(-throw_s);
+    assert!(v0.length() == 0.0 && w0.length() == 0.0);
+    assert!((start.translation - (release - v * (0.5 * throw_s))).length() < 1e-12);
+    let (_, v_half, w_half) = path.at(-0.5 * throw_s);
+    assert!((v_half - v * 0.5).length() < 1e-12 && (w_half.y - 0.5 * q).abs() < 1e-12);
+    let (end, v1, w1) = path.at(0.0);
+    assert!((end.translation - release).length() < 1e-12 && (v1 - v).length() < 1e-12);
+    assert!((w1.y - q).abs() < 1e-12);
+
+    let a = brb::sim::Simulation::new(&plain).unwrap();
+    let b = brb::sim::Simulation::new(&thrown).unwrap();
+    assert_eq!(b.t, 0.0);
+    assert!(
+        b.extrema.is_empty(),
+        "the throw's strokes are not the flight's"
+    );
+    let (sa, sb) = (a.sample(), b.sample());
+    let (fa, fb) = (a.world.frame(), b.world.frame());
+    let moved = (fb.translation - fa.translation).length();
+    let pitch = (sb.rpy[1] - sa.rpy[1]).to_degrees();
+    let fus = &b.world.bodies()[b.world.fuselage];
+    let dv = (fus.velocity_at_point(fb.translation) - v).length();
+    let dq = (fus.angvel().y - q).to_degrees();
+    println!(
+        "let-go: frame {:.3} mm off, pitch {pitch:+.3} deg, velocity {:.1} mm/s, pitch rate {dq:+.2} deg/s; crank {:.1} rad/s, {:.3} turns left",
+        moved * 1e3,
+        dv * 1e3,
+        b.world.crank_rate(),
+        sb.turns_left
+    );
+    assert!(moved < 1e-3, "{moved} m");
+    assert!(pitch.abs() < 0.5, "{pitch} deg");
+    assert!(dv < 0.02, "{dv} m/s");
+    assert!(dq.abs() < 20.0, "{dq} deg/s");
+    // 0.2 s of beats at 7-8 Hz: the crank at speed, 1.2-1.8 turns gone.
+    assert_eq!(a.world.crank_rate(), 0.0);
+    assert!(b.world.crank_rate().abs() > std::f64::consts::TAU * 4.0);
+    let gone = thrown.band.turns_wound - sb.turns_left;
+    assert!(gone > 1.2 && gone < 1.8, "{gone} turns");
+    // The energy balance over the throw, the hand's work in it: the band's work less the
+    // air's and the loss's is the energy the mechanism keeps, the hand's the throw's speed.
+    let e = b.thrown.expect("the throw's account");
+    let made = e.band + e.air + e.loss + e.hand;
+    let turned_over = e.band.abs() + e.air.abs() + e.loss.abs() + e.hand.abs();
+    println!("{e:?}");
+    assert!(
+        (e.energy_change - made).abs() < 0.01 * turned_over,
+        "energy {:.5} J against the work {made:.5} J",
+        e.energy_change
+    );
+    assert!(
+        e.hand > 0.02 * turned_over,
+        "the hand's work {:.5} J",
+        e.hand
+    );
+    assert!(a.thrown.is_none());
 }

@@ -499,6 +499,16 @@ fn validate_writes_the_table_and_the_plots() {
         assert!(model["cycles"].as_u64().unwrap() >= 2);
         let ratio = model["lift_n"].as_f64().unwrap() / lift;
         assert!((row["lift_ratio"].as_f64().unwrap() - ratio).abs() < 1e-12);
+        // Its wings beat at the trial's frequency there, their band's torque scaled to it:
+        // at the robot file's 80 turns the clamped wings beat at 6.7 Hz, the trial's at 6.3.
+        let beat = row["trial_flap_frequency_hz"].as_f64().unwrap();
+        let flap = model["flap_frequency_hz"].as_f64().unwrap();
+        assert!(
+            (flap / beat - 1.0).abs() <= brb::commands::validate::FREQUENCY_MATCH,
+            "window {k}: the model beats at {flap} Hz, the trial at {beat} Hz"
+        );
+        let scale = row["torque_scale"].as_f64().unwrap();
+        assert!(scale > 0.5 && scale < 1.0, "window {k}: torque x {scale}");
     }
 }
 
@@ -633,7 +643,10 @@ fn missing_moment_recovers_a_known_stiffness_and_damping() {
 fn validate_releases_the_flight_as_the_trial_let_go() {
     let flight = trial("fixed.csv", Correction::Left).trajectory();
     let l = brb::analysis::mocap::let_go(&flight).unwrap();
-    let sets = brb::commands::validate::release_sets(&l);
+    let mut sets = brb::commands::validate::release_sets(&l);
+    // Released as it is, without the throw that hands it over (tests/flight.rs checks that
+    // hand-over), so that it starts exactly in the let-go state.
+    sets.push("flight.throw_s=0".into());
     let m = brb::commands::runner::load_model(Path::new("scenes/flight-fixed.toml"), &sets, None)
         .unwrap();
     let f = &m.flight;

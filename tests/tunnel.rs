@@ -209,7 +209,7 @@ fn the_centre_of_mass_reported_for_a_trim_trims_there() {
         sets,
         speed: SPEED,
         aoa_deg: (20.0, 40.0, 3),
-        duration: Some(0.6),
+        duration: Some(0.7),
         settle: 0.5,
         trim_at,
         heights_mm: (-20.0, 20.0, 2),
@@ -219,10 +219,13 @@ fn the_centre_of_mass_reported_for_a_trim_trims_there() {
     let rows = &before.centre_of_mass_for_trim;
     assert_eq!(rows.len(), 2);
     let m = model(scene, &[]);
-    let com = |m: &brb::model::Model| {
-        brb::sim::probe::centre_of_mass(&brb::sim::Simulation::new(m).unwrap().world)
+    // The robot as built, level at the origin: a flight scene's simulation would first
+    // throw it.
+    let built = |m: &brb::model::Model| {
+        brb::world::World::build(m, brb::rapier::prelude::Pose::IDENTITY).unwrap()
     };
-    let robot = brb::sim::probe::mass(&brb::sim::Simulation::new(&m).unwrap().world);
+    let com = |m: &brb::model::Model| brb::sim::probe::centre_of_mass(&built(m));
+    let robot = brb::sim::probe::mass(&built(&m));
     let share = robot / (m.fuselage.mass + m.fuselage.band_mass);
     for row in rows {
         let sets = vec![
@@ -331,7 +334,7 @@ fn moving_the_centre_of_mass_by_the_trim_shift_trims_there() {
         sets,
         speed: SPEED,
         aoa_deg: (20.0, 30.0, 2),
-        duration: Some(0.6),
+        duration: Some(0.7),
         settle: 0.5,
         ..Default::default()
     };
@@ -343,7 +346,8 @@ fn moving_the_centre_of_mass_by_the_trim_shift_trims_there() {
         p.pitch_nm
     );
     let m = model(scene, &[]);
-    let robot = brb::sim::probe::mass(&brb::sim::Simulation::new(&m).unwrap().world);
+    let built = brb::world::World::build(&m, brb::rapier::prelude::Pose::IDENTITY).unwrap();
+    let robot = brb::sim::probe::mass(&built);
     let fuselage_body = m.fuselage.mass + m.fuselage.band_mass;
     let moved = m.fuselage.com_behind_nose * 1e3 - p.trim_shift_mm * robot / fuselage_body;
     let after = tunnel::run(&opts(vec![format!("fuselage.com_behind_nose_mm={moved}")])).unwrap();
@@ -378,7 +382,7 @@ fn strip_shares_add_up_to_the_point() {
         scene: PathBuf::from("scenes/flight-undulating.toml"),
         speed: SPEED,
         aoa_deg: (0.0, 30.0, 2),
-        duration: Some(0.6),
+        duration: Some(0.7),
         settle: 0.5,
         strips: true,
         ..Default::default()

@@ -90,23 +90,29 @@ pub fn run(opts: &CompareOptions) -> Result<(Comparison, Vec<RunOutput>), Error>
         ));
     }
     validate::check_hold(opts.hold_pitch, opts.scene_release)?;
-    if opts.trials.is_some() && opts.ensemble.is_some() {
-        return Err(Error::Usage(
-            "--mocap flies each scene from its trial's let-go, --vary from a grid of releases: give one".into(),
-        ));
-    }
     // Every scene is checked before any runs, so bad input writes nothing.
     let mut models = opts
         .scenes
         .iter()
         .map(|s| cli::load_model(s, &opts.sets, opts.duration))
         .collect::<Result<Vec<_>, _>>()?;
+    // Each scene's changes: the options' own, and with trials the release of its trial.
+    let mut scene_sets = vec![opts.sets.clone(); models.len()];
     let trials = match &opts.trials {
         Some(dir) => {
             let trials = read_trials(opts, dir, &models)?;
-            for ((m, scene), (trial, sets)) in models.iter_mut().zip(&opts.scenes).zip(&trials) {
+            for (((m, scene), (trial, sets)), own) in models
+                .iter_mut()
+                .zip(&opts.scenes)
+                .zip(&trials)
+                .zip(&mut scene_sets)
+            {
                 *m = cli::load_model(scene, sets, opts.duration)?;
                 m.flight.pitch_hold = trial.hold.clone();
+                *own = sets.clone();
+            }
+            if let Some(e) = &opts.ensemble {
+                check_axes_keep_the_release(e, &opts.sets, &scene_sets)?;
             }
             trials.into_iter().map(|(t, _)| t).collect()
         }
@@ -125,7 +131,7 @@ pub fn run(opts: &CompareOptions) -> Result<(Comparison, Vec<RunOutput>), Error>
     let plan = opts
         .ensemble
         .as_ref()
-        .map(|e| Plan::new(e, &opts.scenes, &opts.sets, opts.duration))
+        .map(|e| Plan::new(e, &opts.scenes, &scene_sets, opts.duration))
         .transpose()?;
     let pool = cli::thread_pool(opts.jobs)?;
     // One recording holds all runs, side by side in space and overlaid in the plots.
@@ -201,7 +207,8 @@ pub fn run(opts: &CompareOptions) -> Result<(Comparison, Vec<RunOutput>), Error>
             .map(|n| n.to_string_lossy().into_owned()),
     );
     if let Some(plan) = &plan {
-        comparison.ensemble = Some(plan.run(&pool, &comparison.scenes, &opts.out)?);
+        // The simulated scenes only: the trials' columns fly no ensemble.
+        comparison.ensemble = Some(plan.run(&pool, &names, &opts.out)?);
         files.push("ensemble.csv".to_string());
     }
     files.extend(["comparison.csv".to_string(), "comparison.json".to_string()]);
@@ -251,6 +258,29 @@ fn table_of(results: &[RunOutput], trials: Vec<TrialColumn>) -> Comparison {
 /// Each scene's trial in `dir`, named after its abdomen configuration, read and its release
 /// worked out; the scene overrides that release each scene as asked. Every file is read
 /// before anything runs.
+/// With `--mocap` and `--vary`: no axis may vary what a trial's let-go sets, the keys its
+/// scene's changes `scene_sets` hold beyond the options' own `sets`.
+fn check_axes_keep_the_release(
+    e: &EnsembleOptions,
+    sets: &[String],
+    scene_sets: &[Vec<String>],
+) -> Result<(), Error> {
+    let key = |s: &String| s.split_once('=').map(|(k, _)| k.trim().to_string());
+    for a in &e.axes {
+        let from_trial = scene_sets
+            .iter()
+            .flat_map(|own| own[sets.len()..].iter().filter_map(key))
+            .any(|k| k == a.key);
+        if from_trial {
+            return Err(Error::Usage(format!(
+                "--vary {}: with --mocap each scene is released as its trial let go; vary another key (crank.start_deg, the beat's phase at the let-go), or give --scene-release to vary the release",
+                a.key
+            )));
+        }
+    }
+    Ok(())
+}
+
 fn read_trials(
     opts: &CompareOptions,
     dir: &Path,
@@ -325,7 +355,7 @@ pub fn table(c: &Comparison) -> String {
     }
     if let Some(e) = &c.ensemble {
         s.push('\n');
-        s.push_str(&ensemble::table(e, &c.scenes));
+        s.push_str(&ensemble::table(e));
     }
     s
 }

@@ -58,6 +58,8 @@ pub struct Paired {
 
 #[derive(Debug, Clone, Serialize)]
 pub struct Ensemble {
+    /// The scenes flown, in the order of every per-scene list below.
+    pub scenes: Vec<String>,
     /// `KEY=START:STOP[:N]` of each axis.
     pub axes: Vec<String>,
     pub trials: Option<usize>,
@@ -74,7 +76,8 @@ pub struct Plan {
     opts: EnsembleOptions,
     points: Vec<Vec<f64>>,
     scenes: Vec<PathBuf>,
-    sets: Vec<String>,
+    /// Each scene's changes, before the point's.
+    sets: Vec<Vec<String>>,
     duration: Option<f64>,
 }
 
@@ -85,11 +88,13 @@ impl Plan {
     pub fn new(
         opts: &EnsembleOptions,
         scenes: &[PathBuf],
-        sets: &[String],
+        sets: &[Vec<String>],
         duration: Option<f64>,
     ) -> Result<Plan, Error> {
         let points = sweep::points(&opts.axes, opts.trials, opts.seed)?;
-        sweep::check_overrides(&opts.axes, sets, duration, "--vary")?;
+        for own in sets {
+            sweep::check_overrides(&opts.axes, own, duration, "--vary")?;
+        }
         let plan = Plan {
             opts: opts.clone(),
             points,
@@ -108,7 +113,7 @@ impl Plan {
     /// Scene `s` at point `i`.
     fn model(&self, s: usize, i: usize) -> Result<Model, Error> {
         let values = &self.points[i];
-        let mut all = self.sets.clone();
+        let mut all = self.sets[s].clone();
         all.extend(sweep::assignments(&self.opts.axes, values));
         cli::load_model(&self.scenes[s], &all, self.duration).map_err(|e| {
             Error::Usage(format!(
@@ -237,6 +242,7 @@ fn reduce(
         }
     }
     Ensemble {
+        scenes: scenes.to_vec(),
         axes: opts
             .axes
             .iter()
@@ -288,7 +294,8 @@ pub fn sign_test(wins: usize, losses: usize) -> f64 {
 }
 
 /// The ensemble's tables for the terminal.
-pub fn table(e: &Ensemble, scenes: &[String]) -> String {
+pub fn table(e: &Ensemble) -> String {
+    let scenes = &e.scenes;
     let mut s = format!(
         "release ensemble: {} releases ({}), each scene flown from each\n",
         e.points,

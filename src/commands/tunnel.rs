@@ -197,8 +197,8 @@ pub fn run(opts: &TunnelOptions) -> Result<Tunnel, Error> {
         )));
     }
     cli::check_jobs(opts.jobs)?;
-    let states: Vec<(f64, f64)> = angles.iter().map(|a| (opts.speed, *a)).collect();
-    let (m, runs) = clamped_points(opts, &states)?;
+    let winds: Vec<Wind> = angles.iter().map(|a| Wind::new(opts.speed, *a)).collect();
+    let (m, runs) = clamped_points(opts, &winds)?;
     let (runs, shares): (Vec<Point>, Vec<Vec<StripShare>>) =
         runs.into_iter().map(|c| (c.point, c.strips)).unzip();
     let first = Simulation::new(&m).map_err(Error::sim(&m.name))?;
@@ -237,24 +237,43 @@ pub struct Clamped {
     pub strips: Vec<StripShare>,
 }
 
-/// The scene clamped in the wind at each (air speed m/s, angle of attack deg) of `states`, in
-/// parallel: each run's cycle means and, with `opts.strips`, its strips' shares; and the first
-/// state's model. `opts.speed` is not used. Every model is compiled before any runs, so bad
-/// input writes nothing.
+/// One clamped run's wind: its air speed (m/s) and angle of attack (deg), and the scene
+/// changes of this run alone, after the options' own.
+#[derive(Debug, Clone, Default)]
+pub struct Wind {
+    pub speed: f64,
+    pub aoa_deg: f64,
+    pub sets: Vec<String>,
+}
+
+impl Wind {
+    pub fn new(speed: f64, aoa_deg: f64) -> Self {
+        Wind {
+            speed,
+            aoa_deg,
+            sets: Vec::new(),
+        }
+    }
+}
+
+/// The scene clamped in each of `winds`, in parallel: each run's cycle means and, with
+/// `opts.strips`, its strips' shares; and the first wind's model. `opts.speed` is not used.
+/// Every model is compiled before any runs, so bad input writes nothing.
 pub fn clamped_points(
     opts: &TunnelOptions,
-    states: &[(f64, f64)],
+    winds: &[Wind],
 ) -> Result<(Model, Vec<Clamped>), Error> {
-    let models = states
+    let models = winds
         .iter()
-        .map(|(speed, a)| {
-            let (s, c) = a.to_radians().sin_cos();
+        .map(|w| {
+            let (s, c) = w.aoa_deg.to_radians().sin_cos();
             let mut sets = opts.sets.clone();
+            sets.extend(w.sets.iter().cloned());
             sets.push("fuselage.clamped=true".into());
             sets.push(format!(
                 "aero.wind_m_s=[{:e}, 0.0, {:e}]",
-                -speed * c,
-                speed * s
+                -w.speed * c,
+                w.speed * s
             ));
             cli::load_model(&opts.scene, &sets, opts.duration)
         })
@@ -263,8 +282,9 @@ pub fn clamped_points(
     let runs = pool.install(|| {
         models
             .par_iter()
-            .zip(states)
-            .map(|(m, (speed, a))| {
+            .zip(winds)
+            .map(|(m, w)| {
+                let a = w.aoa_deg;
                 let mut loads = Vec::new();
                 let run = crate::sim::run_observed(m, |sim| {
                     if opts.strips {
@@ -273,20 +293,20 @@ pub fn clamped_points(
                 })
                 .map_err(|(_, source)| Error::Sim {
                     name: format!(
-                        "{} in a {speed} m/s wind at {a} deg angle of attack",
-                        m.name
+                        "{} in a {} m/s wind at {a} deg angle of attack",
+                        m.name, w.speed
                     ),
                     source,
                     kept: Vec::new(),
                 })?;
-                let window = cycle_window(m, &run, *a, opts.settle)?;
+                let window = cycle_window(m, &run, a, opts.settle)?;
                 let strips = if opts.strips {
-                    strip_shares(m, &run, &loads, *a, window)
+                    strip_shares(m, &run, &loads, a, window)
                 } else {
                     Vec::new()
                 };
                 Ok(Clamped {
-                    point: point(&run, *a, window),
+                    point: point(&run, a, window),
                     strips,
                 })
             })

@@ -3,7 +3,7 @@
 
 use super::error::Error;
 use super::runner as cli;
-use super::tunnel::{self, Clamped, Point, TunnelOptions};
+use super::tunnel::{self, Clamped, Point, TunnelOptions, Wind};
 use crate::analysis::flight::{
     FlightMetrics, LetGo, Trajectory, WindowLoads, CURVE_STEP_S, CURVE_WINDOW_S,
 };
@@ -12,7 +12,9 @@ use crate::analysis::signal;
 use crate::model::{Model, PitchHold};
 use crate::output::plot::{self, Flight};
 use crate::output::write_atomic;
-use crate::sim::{probe, Run, Sample, Simulation};
+use crate::rapier::prelude::Pose;
+use crate::sim::{probe, Run, Sample, SimError};
+use crate::world::World;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -264,16 +266,30 @@ pub fn release_sets(l: &LetGo) -> Vec<String> {
 /// let-go on ([`mocap::LET_GO_S`]) ...
 pub const LOADS_WINDOW_S: f64 = 0.5;
 /// ... and the clamped model's at each window's speed and angle of attack over runs this
-/// long, averaged from half-way (the band then near fully wound, as early in a flight).
+/// long, averaged from half-way (the band then near fully wound, as early in a flight) ...
 pub const LOADS_TUNNEL_S: f64 = 1.0;
+/// ... with its wings beating at the trial's frequency in that window, to this share: how far
+/// the trial's band has run down is not measured, but its beat is, and the flapping part of a
+/// wing's air grows as its square. The band's torque is scaled until the clamped wings beat
+/// so, in at most [`MATCH_PASSES`] runs a window.
+pub const FREQUENCY_MATCH: f64 = 0.01;
+pub const MATCH_PASSES: usize = 5;
+/// The first guess at the torque for a beat: the bench's flapping frequency goes as the band's
+/// torque to this power (scenes/brb.toml, `band.torque_curve`); later guesses take the
+/// window's own slope from its runs.
+const FREQUENCY_TORQUE_EXPONENT: f64 = 0.74;
 
 /// One window of the trial: its air loads from its motion, and the clamped model's in the
-/// wind of the same speed at the same angle of attack (`brb tunnel`'s point).
+/// wind of the same speed at the same angle of attack, its wings beating as the trial's
+/// (`brb tunnel`'s point).
 #[derive(Debug, Clone, Serialize)]
 pub struct LoadsRow {
     pub trial: WindowLoads,
     pub trial_flap_frequency_hz: f64,
     pub model: Point,
+    /// The factor on the band's torque curve that makes the clamped wings beat at the trial's
+    /// frequency (1 where the trial's beat is not found).
+    pub torque_scale: f64,
     /// Model over trial.
     pub lift_ratio: f64,
 }
@@ -350,6 +366,9 @@ pub struct Validation {
     pub scene: String,
     pub trial: TrialInfo,
     pub release: Release,
+    /// How long the hand threw the simulated robot before the let-go, s (`flight.throw_s`;
+    /// 0: released with its wings at rest).
+    pub throw_s: f64,
     pub sim_end: Option<String>,
     pub rows: Vec<Row>,
     pub flap_frequency_curve: Curve,
@@ -401,6 +420,7 @@ pub fn run(opts: &ValidateOptions) -> Result<Validation, Error> {
         result.metrics.flight_end.clone(),
     );
     report.release = release;
+    report.throw_s = model.flight.throw_s;
     let mass = robot_mass(&model)?;
     report.loads = loads(opts, &model, &whole, mass)?;
     if let Some(hold) = &model.flight.pitch_hold {
@@ -451,8 +471,9 @@ pub fn release(
 }
 
 /// The trial's air loads window by window ([`Trajectory::loads`], with the scene's robot's
-/// `mass`), and the clamped model's at each window's speed and angle of attack, run in
-/// parallel.
+/// `mass`), and the clamped model's at each window's speed and angle of attack, its band's
+/// torque scaled so that its wings beat at the trial's frequency there ([`FREQUENCY_MATCH`]):
+/// run in parallel, a pass over the windows not yet matched at a time.
 pub fn loads(
     opts: &ValidateOptions,
     model: &Model,
@@ -463,10 +484,10 @@ pub fn loads(
         .map(|i| mocap::LET_GO_S + i as f64 * LOADS_WINDOW_S)
         .map_while(|from| measured.loads(from, from + LOADS_WINDOW_S, mass, model.sim.gravity))
         .collect();
-    if windows.is_empty() {
-        return Ok(Vec::new());
-    }
-    let states: Vec<(f64, f64)> = windows.iter().map(|w| (w.speed_mps, w.aoa_deg)).collect();
+    let beats: Vec<f64> = windows
+        .iter()
+        .map(|w| measured.flap_frequency_between(w.from_s, w.to_s))
+        .collect();
     let tunnel = TunnelOptions {
         scene: opts.scene.clone(),
         sets: opts.sets.clone(),
@@ -474,17 +495,102 @@ pub fn loads(
         settle: 0.5,
         ..Default::default()
     };
-    let (_, points) = tunnel::clamped_points(&tunnel, &states)?;
+    // Each window's runs so far: (torque scale, the point it gave).
+    let mut tried: Vec<Vec<(f64, Point)>> = vec![Vec::new(); windows.len()];
+    for _ in 0..MATCH_PASSES {
+        let next: Vec<(usize, f64)> = tried
+            .iter()
+            .enumerate()
+            .filter_map(|(i, runs)| next_torque_scale(runs, beats[i]).map(|s| (i, s)))
+            .collect();
+        if next.is_empty() {
+            break;
+        }
+        let winds: Vec<Wind> = next
+            .iter()
+            .map(|&(i, scale)| Wind {
+                speed: windows[i].speed_mps,
+                aoa_deg: windows[i].aoa_deg,
+                // From the crank's dead centre whatever the flight's start: the means are
+                // over settled beats, and a start mid-stroke whips the whole linkage from
+                // rest at once, where the solver loses energy (the watch stopped one window
+                // of six at starts of 120, 240 and 270 deg).
+                sets: vec![
+                    scaled_torque_curve(model, scale),
+                    "crank.start_deg=0".into(),
+                ],
+            })
+            .collect();
+        let (_, points) = tunnel::clamped_points(&tunnel, &winds)?;
+        for ((i, scale), Clamped { point, .. }) in next.into_iter().zip(points) {
+            tried[i].push((scale, point));
+        }
+    }
     Ok(windows
         .into_iter()
-        .zip(points)
-        .map(|(w, Clamped { point: p, .. })| LoadsRow {
-            trial_flap_frequency_hz: measured.flap_frequency_between(w.from_s, w.to_s),
-            lift_ratio: p.lift_n / w.lift_n,
-            trial: w,
-            model: p,
+        .zip(beats)
+        .zip(tried)
+        .map(|((w, beat), runs)| {
+            let (torque_scale, p) = runs
+                .into_iter()
+                .min_by(|a, b| beat_miss(&a.1, beat).total_cmp(&beat_miss(&b.1, beat)))
+                .expect("every window is run at least once");
+            LoadsRow {
+                trial_flap_frequency_hz: beat,
+                lift_ratio: p.lift_n / w.lift_n,
+                torque_scale,
+                trial: w,
+                model: p,
+            }
         })
         .collect())
+}
+
+/// How far a clamped run's beat is from the trial's, as a share of it (0 where the trial has
+/// no beat to match).
+fn beat_miss(p: &Point, beat: f64) -> f64 {
+    if beat.is_finite() && beat > 0.0 {
+        (p.flap_frequency_hz / beat - 1.0).abs()
+    } else {
+        0.0
+    }
+}
+
+/// The torque scale of a window's next run, from its runs so far; none once its beat is
+/// within [`FREQUENCY_MATCH`] of the trial's `beat` (or there is no beat to match, or the
+/// wings stop beating). Frequency goes as a power of the torque, so each guess is a secant in
+/// logarithms: the power from the window's last two runs, the bench's before there are two.
+fn next_torque_scale(runs: &[(f64, Point)], beat: f64) -> Option<f64> {
+    let Some((scale, p)) = runs.last() else {
+        return Some(1.0);
+    };
+    let f = p.flap_frequency_hz;
+    if beat_miss(p, beat) <= FREQUENCY_MATCH || f.is_nan() || f <= 0.0 {
+        return None;
+    }
+    let exponent = match runs {
+        [.., (s0, p0), (s1, p1)] if p0.flap_frequency_hz > 0.0 && s0 != s1 => {
+            let k = (p1.flap_frequency_hz / p0.flap_frequency_hz).ln() / (s1 / s0).ln();
+            if k > 0.0 {
+                k
+            } else {
+                FREQUENCY_TORQUE_EXPONENT
+            }
+        }
+        _ => FREQUENCY_TORQUE_EXPONENT,
+    };
+    Some(scale * (beat / f).powf(1.0 / exponent))
+}
+
+/// `band.torque_curve` of the scene's model, every torque times `scale`, as a scene change.
+fn scaled_torque_curve(model: &Model, scale: f64) -> String {
+    let points: Vec<String> = model
+        .band
+        .curve
+        .iter()
+        .map(|(turns, torque)| format!("[{turns:e}, {:e}]", torque * scale))
+        .collect();
+    format!("band.torque_curve=[{}]", points.join(", "))
 }
 
 /// The flapping frequency from the strokes' maxima over the first and the last third of a
@@ -506,8 +612,12 @@ pub fn stroke_frequencies(run: &Run) -> [f64; 2] {
 
 /// The whole robot's mass, as the simulation assembles it.
 fn robot_mass(model: &Model) -> Result<f64, Error> {
-    let sim = Simulation::new(model).map_err(Error::sim(&model.name))?;
-    Ok(probe::mass(&sim.world))
+    let world = World::build(model, Pose::IDENTITY).ok_or_else(|| Error::Sim {
+        name: model.name.clone(),
+        source: SimError::Assembly(model.crank.start_angle.to_degrees()),
+        kept: Vec::new(),
+    })?;
+    Ok(probe::mass(&world))
 }
 
 /// The comparison of a simulated flight with a trial.
@@ -529,6 +639,7 @@ pub fn compare(
         scene: scene.to_string(),
         trial: trial.info.clone(),
         release: Release::Scene,
+        throw_s: 0.0,
         sim_end,
         rows,
         flap_frequency_curve: Curve::of(sim, measured, Trajectory::flap_frequency_curve),
@@ -608,6 +719,11 @@ pub fn table(v: &Validation) -> String {
             "released as the scene says (--scene-release); the trial from the start of its throw\n",
         ),
     }
+    s.push_str(&if v.throw_s > 0.0 {
+        format!("the simulated robot thrown from rest for {:.2} s before that (flight.throw_s), its band let go and its wings beating as the throw starts\n", v.throw_s)
+    } else {
+        "the simulated robot released with its wings at rest (flight.throw_s = 0)\n".to_string()
+    });
     if let Some(e) = &v.sim_end {
         s.push_str(&format!("simulation: {e}\n"));
     }
@@ -666,18 +782,19 @@ pub fn table(v: &Validation) -> String {
     }
     if !v.loads.is_empty() {
         s.push_str(&format!(
-            "air loads along the trial (m (a - g) over {LOADS_WINDOW_S} s windows) and the clamped model's at the same speed and angle of attack:\n  window_s   U_m_s aoa_deg  flap_hz trial/model  lift_n trial   model  ratio  thrust_n trial   model   side_n\n"
+            "air loads along the trial (m (a - g) over {LOADS_WINDOW_S} s windows) and the clamped model's at the same speed and angle of attack, its band's torque scaled until its wings beat at the trial's frequency:\n  window_s   U_m_s aoa_deg  flap_hz trial/model torque_x  lift_n trial   model  ratio  thrust_n trial   model   side_n\n"
         ));
         for r in &v.loads {
             let (w, p) = (&r.trial, &r.model);
             s.push_str(&format!(
-                "{:4.1}-{:4.1} {:7.2} {:7.1} {:8.2} {:6.2} {:12.4} {:7.4} {:6.2} {:14.4} {:7.4} {:8.4}\n",
+                "{:4.1}-{:4.1} {:7.2} {:7.1} {:8.2} {:6.2} {:8.3} {:12.4} {:7.4} {:6.2} {:14.4} {:7.4} {:8.4}\n",
                 w.from_s,
                 w.to_s,
                 w.speed_mps,
                 w.aoa_deg,
                 r.trial_flap_frequency_hz,
                 p.flap_frequency_hz,
+                r.torque_scale,
                 w.lift_n,
                 p.lift_n,
                 r.lift_ratio,
@@ -686,6 +803,16 @@ pub fn table(v: &Validation) -> String {
                 w.side_n
             ));
         }
+        let n = v.loads.len() as f64;
+        let mean = |f: &dyn Fn(&LoadsRow) -> f64| v.loads.iter().map(f).sum::<f64>() / n;
+        let (lift_trial, lift_model) = (mean(&|r| r.trial.lift_n), mean(&|r| r.model.lift_n));
+        let (thrust_trial, thrust_model) =
+            (mean(&|r| r.trial.thrust_n), mean(&|r| r.model.thrust_n));
+        s.push_str(&format!(
+            "  the windows' mean: lift {lift_model:.4} N against the trial's {lift_trial:.4} (model / trial {:.2}); forward force {thrust_model:+.4} N against {thrust_trial:+.4} (model - trial {:+.4} N)\n",
+            lift_model / lift_trial,
+            thrust_model - thrust_trial
+        ));
     }
     s
 }

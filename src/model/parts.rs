@@ -158,6 +158,10 @@ pub struct FlightModel {
     pub release_pitch_rate: f64,
     /// Pitch about the body's +y at release (positive = nose down), rad.
     pub release_pitch: f64,
+    /// How long the hand throws the robot before it lets go, s: from rest, the band let go
+    /// as the throw starts, to the release state at a uniform acceleration (0: released
+    /// with the wings at rest).
+    pub throw_s: f64,
     pub ground_z: f64,
     pub arena_min: Vector,
     pub arena_max: Vector,

@@ -86,6 +86,7 @@ pub fn compile(loaded: &LoadedScene) -> Result<Model, SceneError> {
         release_velocity: Vector::new(fl.release_speed_m_s, 0.0, fl.release_climb_m_s),
         release_pitch_rate: fl.release_pitch_rate_deg_s.to_radians(),
         release_pitch: fl.release_pitch_deg.to_radians(),
+        throw_s: fl.throw_s,
         ground_z: fl.ground_z_m,
         arena_min: Vector::from_array(fl.arena_min_m),
         arena_max: Vector::from_array(fl.arena_max_m),

@@ -180,6 +180,11 @@ pub struct Flight {
     pub release_pitch_rate_deg_s: f64,
     /// Pitch at release, the motion-capture sign (negative = nose up); 0 is level.
     pub release_pitch_deg: f64,
+    /// How long the hand throws the robot before the release, s: from rest, the band let go
+    /// as the throw starts, along a uniformly accelerated path to the release state above.
+    /// 0 (the default): released as it is, the wings at rest.
+    #[serde(default)]
+    pub throw_s: f64,
     /// The floor: the flight ends at first contact.
     pub ground_z_m: f64,
     /// The tracked volume: leaving it also ends the flight.

@@ -21,6 +21,9 @@ fn name_ok(name: &str) -> bool {
             .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
 }
 
+/// The longest throw before a release, s.
+const MAX_THROW_S: f64 = 2.0;
+
 /// Physical validation: everything a well-formed file can still get wrong.
 ///
 /// Ranges beyond "positive" and "finite" (degrees unless said):
@@ -38,6 +41,7 @@ fn name_ok(name: &str) -> bool {
 /// | `sim.max_loop_drift_mm` | (0, 10] mm | |
 /// | `aero.lift_scale`, `aero.drag_scale` | (0, 10] | |
 /// | `fuselage.com_height_mm` | [-200, 200] mm | no farther from D than about a wing's span |
+/// | `flight.throw_s` | [0, 2] s | a hand's throw, not a flight |
 /// | `sim.duration_s` | one step to [`MAX_DURATION_S`] | |
 /// | `sim.duration_s * sim.sample_hz` | at most [`MAX_SAMPLES`] | |
 /// | `sim.duration_s * sim.record_hz` | at most [`MAX_FRAMES`] | |
@@ -460,6 +464,16 @@ fn aero(s: &LoadedScene) -> Result<(), SceneError> {
                 "must exceed arena_min_m on every axis",
             ));
         }
+    }
+    finite(s, "flight.throw_s", f.throw_s)?;
+    if !(0.0..=MAX_THROW_S).contains(&f.throw_s) {
+        return Err(s.error(
+            "flight.throw_s",
+            format!(
+                "must lie in [0, {MAX_THROW_S}] s (a hand's throw before the release), got {}",
+                f.throw_s
+            ),
+        ));
     }
     if f.release_height_m <= f.ground_z_m {
         return Err(s.error("flight.release_height_m", "must be above flight.ground_z_m"));

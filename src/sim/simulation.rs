@@ -9,6 +9,7 @@ use super::aero;
 use super::band;
 use super::error::SimError;
 use super::ground::{self, FlightEnd, Ground};
+use super::hand::{Throw, Thrown};
 use super::hold::Servo;
 use super::momentum::{ExternalRate, Momentum};
 use super::probe::{self, Sample};
@@ -64,6 +65,10 @@ pub struct Simulation<'m> {
     momentum: Option<Momentum>,
     /// In free flight with `flight.pitch_hold`: the servo that holds the pitch.
     hold: Option<Servo>,
+    /// In free flight with `flight.throw_s`, until the let-go: the hand that throws the robot.
+    throw: Option<Throw>,
+    /// After a throw: its energy account.
+    pub thrown: Option<Thrown>,
 }
 
 /// What a step's stages before rapier's hand to those after it.
@@ -75,12 +80,17 @@ struct Before {
     velocities: [(Vector, Vector); 4],
     /// The fuselage's angular velocity, for the pitch hold's work.
     fuselage_angvel: Vector,
+    /// During the throw: the velocity of the point the hand holds and the fuselage's angular
+    /// velocity, for the hand's work.
+    held: Option<(Vector, Vector)>,
 }
 
 impl<'m> Simulation<'m> {
+    /// The simulation at release: in free flight with `flight.throw_s`, after the hand's
+    /// throw, the clock at zero at the let-go.
     pub fn new(model: &'m Model) -> Result<Self, SimError> {
         let free = !model.fuselage.clamped;
-        let base = if free {
+        let release = if free {
             Pose::from_parts(
                 Vector::new(0.0, 0.0, model.flight.release_height),
                 Rotation::from_axis_angle(Vector::Y, model.flight.release_pitch),
@@ -88,19 +98,29 @@ impl<'m> Simulation<'m> {
         } else {
             Pose::IDENTITY
         };
+        let throw = free
+            .then(|| Throw::new(&model.flight, release.translation))
+            .flatten();
+        // Thrown, the robot starts at rest where the throw starts.
+        let (base, t0) = match &throw {
+            Some(th) => (th.at(-th.duration()).0, -th.duration()),
+            None => (release, 0.0),
+        };
         let mut world = World::build(model, base)
             .ok_or(SimError::Assembly(model.crank.start_angle.to_degrees()))?;
-        let origin = world.frame().translation;
-        world.add_rigid_velocity(
-            model.flight.release_velocity,
-            Vector::Y * model.flight.release_pitch_rate,
-            origin,
-        );
+        if throw.is_none() {
+            let origin = world.frame().translation;
+            world.add_rigid_velocity(
+                model.flight.release_velocity,
+                Vector::Y * model.flight.release_pitch_rate,
+                origin,
+            );
+        }
         let crank_wrapped = probe::crank_angle_wrapped(&world);
         let mut sim = Simulation {
             model,
             world,
-            t: 0.0,
+            t: t0,
             steps: 0,
             crank_turned: 0.0,
             crank_wrapped,
@@ -117,19 +137,53 @@ impl<'m> Simulation<'m> {
             watch: Watch::default(),
             momentum: None,
             hold: None,
+            throw,
+            thrown: None,
         };
-        if let (true, Some(hold)) = (free, &model.flight.pitch_hold) {
-            sim.hold = Some(Servo::new(hold, &sim.world));
-        }
-        if free && model.sim.conserve_momentum {
-            sim.momentum = Some(Momentum::of(&sim.world));
-        }
         let s = sim.sample();
         sim.theta_a = s.theta_a;
         sim.turning = TurningPoints::new(TURNING_BAND, s.mean_theta_a());
-        let energy0 = probe::mechanical_energy(&sim.world, model.sim.gravity);
-        sim.watch = Watch::new(model, energy0.iter().sum());
+        sim.rebase_watch();
+        let energy0 = s.mechanical_energy();
+        while sim.throw.is_some() && sim.t < 0.0 {
+            sim.step()?;
+        }
+        if sim.throw.is_some() {
+            let w = sim.work;
+            sim.thrown = Some(Thrown {
+                energy_change: sim.sample().mechanical_energy() - energy0,
+                band: w.band,
+                air: w.aero,
+                loss: w.loss,
+                hand: w.hand,
+            });
+        }
+        sim.let_go();
         Ok(sim)
+    }
+
+    /// The release: the hand, if it threw, lets go, and the stages of free flight start. The
+    /// energy balance and the strokes are counted from here.
+    fn let_go(&mut self) {
+        let (m, free) = (self.model, !self.model.fuselage.clamped);
+        if self.throw.take().is_some() {
+            self.t = 0.0;
+            self.work = Work::default();
+            self.extrema.clear();
+            self.rebase_watch();
+        }
+        if let (true, Some(hold)) = (free, &m.flight.pitch_hold) {
+            self.hold = Some(Servo::new(hold, &self.world));
+        }
+        if free && m.sim.conserve_momentum {
+            self.momentum = Some(Momentum::of(&self.world));
+        }
+    }
+
+    /// The divergence watch, its energy balance starting from the present state.
+    fn rebase_watch(&mut self) {
+        let energy = probe::mechanical_energy(&self.world, self.model.sim.gravity);
+        self.watch = Watch::new(self.model, energy.iter().sum());
     }
 
     /// Advances one step: `model.sim.dt`, shorter while the crank whips through a dead centre
@@ -138,6 +192,7 @@ impl<'m> Simulation<'m> {
         self.clear_loads();
         self.band_torque();
         let before = self.aerodynamics();
+        self.hand();
         self.pitch_hold();
         let external = self.external_loads();
         self.hinge_springs();
@@ -183,11 +238,24 @@ impl<'m> Simulation<'m> {
             let rb = &w.physics.bodies[h];
             (rb.linvel(), rb.angvel())
         });
+        let fus = &w.physics.bodies[w.fuselage];
+        let held = self
+            .throw
+            .is_some()
+            .then(|| (fus.velocity_at_point(w.frame().translation), fus.angvel()));
         Before {
             crank_rate,
             loaded,
             velocities,
-            fuselage_angvel: w.physics.bodies[w.fuselage].angvel(),
+            fuselage_angvel: fus.angvel(),
+            held,
+        }
+    }
+
+    /// Free flight with `flight.throw_s`, until the let-go: the hand's grip on the fuselage.
+    fn hand(&mut self) {
+        if let Some(throw) = &mut self.throw {
+            throw.apply(&mut self.world, self.t);
         }
     }
 
@@ -250,7 +318,13 @@ impl<'m> Simulation<'m> {
         if self.steps > 0 {
             dt = dt.min(MAX_STEP_GROWTH * self.last_dt);
         }
-        let remaining = m.sim.duration - self.t;
+        // The throw ends on the let-go, the run on its duration.
+        let until = if self.throw.is_some() {
+            0.0
+        } else {
+            m.sim.duration
+        };
+        let remaining = until - self.t;
         if remaining - dt < shortest {
             remaining.max(shortest)
         } else {
@@ -309,6 +383,9 @@ impl<'m> Simulation<'m> {
             let w1 = w.physics.bodies[w.fuselage].angvel();
             self.work.hold += 0.5 * dt * servo.torque.dot(before.fuselage_angvel + w1);
         }
+        if let (Some(throw), Some(held)) = (&self.throw, before.held) {
+            self.work.hand += throw.work(w, held, dt);
+        }
     }
 
     /// The strokes' turning points, found here at every step rather than in the decimated
@@ -342,8 +419,11 @@ impl<'m> Simulation<'m> {
         })
     }
 
-    /// Free flight: whether it is over (the floor touched or the arena left).
+    /// Free flight after the let-go: whether it is over (the floor touched or the arena left).
     fn ground(&mut self) {
+        if self.throw.is_some() {
+            return;
+        }
         if let Some(g) = &self.ground {
             let com = probe::centre_of_mass(&self.world);
             self.end = ground::end(self.model, &self.world, g, com, self.t);

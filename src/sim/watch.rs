@@ -37,15 +37,21 @@ pub struct Work {
     pub aero: f64,
     /// By the pitch hold's servo (`flight.pitch_hold`; zero without it).
     pub hold: f64,
+    /// By the hand, during its throw (`flight.throw_s`; zero after the let-go).
+    pub hand: f64,
 }
 
-/// The pitch hold's work in the energy balance's account, where a servo holds the pitch.
+/// The servos' work in the energy balance's account, where the pitch hold or the hand holds
+/// the robot.
 fn held(work: &Work) -> String {
-    if work.hold == 0.0 {
-        String::new()
-    } else {
-        format!(" (with the pitch hold's {:.6} J)", work.hold)
+    let mut s = String::new();
+    if work.hold != 0.0 {
+        s += &format!(" (with the pitch hold's {:.6} J)", work.hold);
     }
+    if work.hand != 0.0 {
+        s += &format!(" (with the hand's {:.6} J)", work.hand);
+    }
+    s
 }
 
 /// What the divergence watch compares against: each joint's range over one crank turn of the
@@ -231,9 +237,13 @@ impl Watch {
         let [kinetic, gravity, spring] = probe::mechanical_energy(world, s.model.sim.gravity);
         let energy = kinetic + gravity + spring;
         let (e0, work) = (self.energy0, s.work);
-        let budget = e0 + work.band + work.aero + work.loss + work.hold;
-        let turned_over =
-            e0.abs() + work.band.abs() + work.aero.abs() + work.loss.abs() + work.hold.abs();
+        let budget = e0 + work.band + work.aero + work.loss + work.hold + work.hand;
+        let turned_over = e0.abs()
+            + work.band.abs()
+            + work.aero.abs()
+            + work.loss.abs()
+            + work.hold.abs()
+            + work.hand.abs();
         let tolerance = ENERGY_REL_TOL * turned_over + ENERGY_ABS_TOL;
         if budget - energy > tolerance {
             return Err(SimError::Diverged {
