@@ -287,10 +287,19 @@ fn the_release_ensemble_pairs_each_release() {
 /// sets or `--hold-pitch` without trials is refused before anything runs.
 #[test]
 fn compare_sets_each_trial_beside_its_scene() {
+    // The scenes beside their trials into `out`, with `extra`: the comparison's JSON.
+    let with_trials = |out: &Path, extra: &[&str]| -> serde_json::Value {
+        let args = [
+            &["--mocap", "assets/mocap", "--json", "--no-record"][..],
+            extra,
+        ]
+        .concat();
+        let o = compare(out, &args);
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
     let out = tmp("trials");
-    let o = compare(&out, &["--mocap", "assets/mocap", "--json", "--no-record"]);
-    assert!(o.status.success(), "{}", common::stderr(&o));
-    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let json = with_trials(&out, &[]);
     let names: Vec<&str> = json["scenes"]
         .as_array()
         .unwrap()
@@ -339,38 +348,14 @@ fn compare_sets_each_trial_beside_its_scene() {
     }
     assert!(out.join("comparison-position.png").exists());
     // `--hold-pitch`: every scene held to its own trial's pitch, which the JSON says.
-    let held = tmp("trials-held");
-    let o = compare(
-        &held,
-        &[
-            "--mocap",
-            "assets/mocap",
-            "--hold-pitch",
-            "--json",
-            "--no-record",
-        ],
-    );
-    assert!(o.status.success(), "{}", common::stderr(&o));
-    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let json = with_trials(&tmp("trials-held"), &["--hold-pitch"]);
     for k in 0..3 {
         assert_eq!(json["trials"][k]["pitch_held"], true);
     }
     // `--vary` beside them, over a key the let-go does not set: each scene flown again from
     // its trial's let-go at each value, so the run at the scene's own value is its flight.
     let varied = tmp("trials-varied");
-    let o = compare(
-        &varied,
-        &[
-            "--mocap",
-            "assets/mocap",
-            "--vary",
-            "crank.start_deg=0:90:2",
-            "--json",
-            "--no-record",
-        ],
-    );
-    assert!(o.status.success(), "{}", common::stderr(&o));
-    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let json = with_trials(&varied, &["--vary", "crank.start_deg=0:90:2"]);
     let flown: Vec<&str> = json["ensemble"]["scenes"]
         .as_array()
         .unwrap()

@@ -273,6 +273,9 @@ pub const LOADS_TUNNEL_S: f64 = 1.0;
 /// wing's air grows as its square. The band's torque is scaled until the clamped wings beat
 /// so, in at most [`MATCH_PASSES`] runs a window.
 pub const FREQUENCY_MATCH: f64 = 0.01;
+/// The most clamped runs a window takes to match the trial's beat: one to three did, in every
+/// window of the three trials with the flight scenes', the paper's and the single factor's
+/// loads.
 pub const MATCH_PASSES: usize = 5;
 /// The first guess at the torque for a beat: the bench's flapping frequency goes as the band's
 /// torque to this power (scenes/brb.toml, `band.torque_curve`); later guesses take the

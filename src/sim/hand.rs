@@ -2,7 +2,8 @@
 //! rest along a uniformly accelerated path to the release state, while the band, let go as
 //! the throw starts, drives the wings. A robot released from rest wings starts its first
 //! stroke at the let-go; the trials' robots had beaten for about 0.2 s by then (their pitch
-//! shows no beat before the throw starts: docs/validation.md, "The hand's throw").
+//! shows no beat before the throw starts: docs/validation.md, "The hand's throw, and the
+//! beat's phase at the let-go").
 //!
 //! The hand is a stiff, critically damped servo on the fuselage, its gains from the whole
 //! robot's mass and inertia: what holds the robot against its own wing beats is what a

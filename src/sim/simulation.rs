@@ -187,7 +187,7 @@ impl<'m> Simulation<'m> {
     }
 
     /// Advances one step: `model.sim.dt`, shorter while the crank whips through a dead centre
-    /// and to end on `model.sim.duration`.
+    /// and to end on `model.sim.duration` (during a throw, on the let-go).
     pub fn step(&mut self) -> Result<(), SimError> {
         self.clear_loads();
         self.band_torque();
@@ -350,8 +350,9 @@ impl<'m> Simulation<'m> {
         }
     }
 
-    /// What integrates over the step: the crank's angle, the band's, its loss's, the air's
-    /// and the pitch hold's work, and the crank's acceleration for the next step's size.
+    /// What integrates over the step: the crank's angle, the band's, its loss's, the air's,
+    /// the pitch hold's and the hand's work, and the crank's acceleration for the next step's
+    /// size.
     fn work_integrals(&mut self, before: &Before, dt: f64) {
         let (m, w) = (self.model, &self.world);
         let wrapped = probe::crank_angle_wrapped(w);
