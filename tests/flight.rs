@@ -631,8 +631,9 @@ fn a_throw_hands_over_the_release_state_with_the_wings_beating() {
     // The energy balance over the throw, the hand's work in it: the band's work less the
     // air's and the loss's is the energy the mechanism keeps, the hand's the throw's speed.
     let e = b.thrown.expect("the throw's account");
-    let made = e.band + e.air + e.loss + e.hand;
-    let turned_over = e.band.abs() + e.air.abs() + e.loss.abs() + e.hand.abs();
+    let w = e.work;
+    let made = w.band + w.aero + w.loss + w.hand;
+    let turned_over = w.band.abs() + w.aero.abs() + w.loss.abs() + w.hand.abs();
     println!("{e:?}");
     assert!(
         (e.energy_change - made).abs() < 0.01 * turned_over,
@@ -640,9 +641,9 @@ fn a_throw_hands_over_the_release_state_with_the_wings_beating() {
         e.energy_change
     );
     assert!(
-        e.hand > 0.02 * turned_over,
+        w.hand > 0.02 * turned_over,
         "the hand's work {:.5} J",
-        e.hand
+        w.hand
     );
     assert!(a.thrown.is_none());
 }

@@ -255,9 +255,6 @@ fn table_of(results: &[RunOutput], trials: Vec<TrialColumn>) -> Comparison {
     }
 }
 
-/// Each scene's trial in `dir`, named after its abdomen configuration, read and its release
-/// worked out; the scene overrides that release each scene as asked. Every file is read
-/// before anything runs.
 /// With `--mocap` and `--vary`: no axis may vary what a trial's let-go sets, the keys its
 /// scene's changes `scene_sets` hold beyond the options' own `sets`.
 fn check_axes_keep_the_release(
@@ -281,6 +278,9 @@ fn check_axes_keep_the_release(
     Ok(())
 }
 
+/// Each scene's trial in `dir`, named after its abdomen configuration, read and its release
+/// worked out; the scene overrides that release each scene as asked. Every file is read
+/// before anything runs.
 fn read_trials(
     opts: &CompareOptions,
     dir: &Path,

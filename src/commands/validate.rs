@@ -13,8 +13,7 @@ use crate::model::{Model, PitchHold};
 use crate::output::plot::{self, Flight};
 use crate::output::write_atomic;
 use crate::rapier::prelude::Pose;
-use crate::sim::{probe, Run, Sample, SimError};
-use crate::world::World;
+use crate::sim::{assemble, probe, Run, Sample};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -615,11 +614,7 @@ pub fn stroke_frequencies(run: &Run) -> [f64; 2] {
 
 /// The whole robot's mass, as the simulation assembles it.
 fn robot_mass(model: &Model) -> Result<f64, Error> {
-    let world = World::build(model, Pose::IDENTITY).ok_or_else(|| Error::Sim {
-        name: model.name.clone(),
-        source: SimError::Assembly(model.crank.start_angle.to_degrees()),
-        kept: Vec::new(),
-    })?;
+    let world = assemble(model, Pose::IDENTITY).map_err(Error::sim(&model.name))?;
     Ok(probe::mass(&world))
 }
 

@@ -10,6 +10,7 @@
 //! hand's grip does, and none of it acts after the let-go.
 
 use super::probe;
+use super::watch::Work;
 use crate::model::FlightModel;
 use crate::rapier::prelude::*;
 use crate::world::World;
@@ -116,8 +117,5 @@ impl Throw {
 #[derive(Debug, Clone, Copy)]
 pub struct Thrown {
     pub energy_change: f64,
-    pub band: f64,
-    pub air: f64,
-    pub loss: f64,
-    pub hand: f64,
+    pub work: Work,
 }

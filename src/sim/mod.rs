@@ -22,4 +22,5 @@ pub(crate) mod watch;
 
 pub use error::SimError;
 pub use probe::Sample;
-pub use simulation::{run, run_observed, Run, Simulation};
+pub use simulation::{assemble, run, run_observed, Run, Simulation};
+pub use watch::Work;

@@ -78,11 +78,10 @@ struct Before {
     /// The bodies the air loaded, and their velocities, for the air's work over the step.
     loaded: [RigidBodyHandle; 4],
     velocities: [(Vector, Vector); 4],
-    /// The fuselage's angular velocity, for the pitch hold's work.
+    /// The fuselage's angular velocity, for the pitch hold's and the hand's work.
     fuselage_angvel: Vector,
-    /// During the throw: the velocity of the point the hand holds and the fuselage's angular
-    /// velocity, for the hand's work.
-    held: Option<(Vector, Vector)>,
+    /// During the throw: the velocity of the point the hand holds, for the hand's work.
+    held: Option<Vector>,
 }
 
 impl<'m> Simulation<'m> {
@@ -106,8 +105,7 @@ impl<'m> Simulation<'m> {
             Some(th) => (th.at(-th.duration()).0, -th.duration()),
             None => (release, 0.0),
         };
-        let mut world = World::build(model, base)
-            .ok_or(SimError::Assembly(model.crank.start_angle.to_degrees()))?;
+        let mut world = assemble(model, base)?;
         if throw.is_none() {
             let origin = world.frame().translation;
             world.add_rigid_velocity(
@@ -149,13 +147,9 @@ impl<'m> Simulation<'m> {
             sim.step()?;
         }
         if sim.throw.is_some() {
-            let w = sim.work;
             sim.thrown = Some(Thrown {
                 energy_change: sim.sample().mechanical_energy() - energy0,
-                band: w.band,
-                air: w.aero,
-                loss: w.loss,
-                hand: w.hand,
+                work: sim.work,
             });
         }
         sim.let_go();
@@ -242,7 +236,7 @@ impl<'m> Simulation<'m> {
         let held = self
             .throw
             .is_some()
-            .then(|| (fus.velocity_at_point(w.frame().translation), fus.angvel()));
+            .then(|| fus.velocity_at_point(w.frame().translation));
         Before {
             crank_rate,
             loaded,
@@ -385,7 +379,7 @@ impl<'m> Simulation<'m> {
             self.work.hold += 0.5 * dt * servo.torque.dot(before.fuselage_angvel + w1);
         }
         if let (Some(throw), Some(held)) = (&self.throw, before.held) {
-            self.work.hand += throw.work(w, held, dt);
+            self.work.hand += throw.work(w, (held, before.fuselage_angvel), dt);
         }
     }
 
@@ -448,6 +442,12 @@ impl<'m> Simulation<'m> {
         s.hold_pitch = self.hold.map_or(0.0, |h| h.moment);
         s
     }
+}
+
+/// The robot of `model` built with its frame at `base`, at rest; an error where its linkage
+/// cannot close at the crank's start angle.
+pub fn assemble(model: &Model, base: Pose) -> Result<World, SimError> {
+    World::build(model, base).ok_or(SimError::Assembly(model.crank.start_angle.to_degrees()))
 }
 
 /// The samples of a run and the number of steps it took.
