@@ -313,6 +313,11 @@ enum Command {
         /// frequencies come from the strokes.
         #[arg(long, conflicts_with = "scene_release")]
         hold_pitch: bool,
+        /// Fly each candidate at every point of this grid of an unmeasured key and score the
+        /// mean of the points' objectives (repeat for a grid of several keys), e.g. the beat's
+        /// phase at the let-go: --average crank.start_deg=0:270:4.
+        #[arg(long, value_name = "KEY=START:STOP:N", allow_hyphen_values = true)]
+        average: Vec<String>,
         #[arg(long, default_value = "out/fit")]
         out: PathBuf,
         /// Print the report as JSON instead of the table.
@@ -451,6 +456,7 @@ fn execute(command: Command) -> Result<(), Error> {
             correction,
             scene_release,
             hold_pitch,
+            average,
             out,
             json,
             runs,
@@ -477,6 +483,7 @@ fn execute(command: Command) -> Result<(), Error> {
                 correction,
                 scene_release,
                 hold_pitch,
+                average,
                 progress: true,
             };
             let report = commands::fit::run(&opts, &command)?;

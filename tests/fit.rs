@@ -60,6 +60,20 @@ fn fit(trials: &[&Path], holdout: &[&Path], extra: &[&str], out: &Path) {
     assert!(o.status.success(), "{args:?}: {}", stderr(&o));
 }
 
+/// `brb` with `args` and `--out out` exits 2, names `culprit` and writes nothing.
+fn refused<'a>(mut args: Vec<&'a str>, culprit: &str, out: &'a Path) {
+    args.extend(["--out", out.to_str().unwrap()]);
+    let o = brb(&args);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+    assert!(err.contains(culprit), "{args:?}: `{culprit}` not in {err}");
+    assert!(
+        nothing_written(out),
+        "{args:?} wrote into {}",
+        out.display()
+    );
+}
+
 fn json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
@@ -251,16 +265,7 @@ fn bad_input_exits_2_names_the_culprit_and_writes_nothing() {
     for (extra, culprit) in cases {
         let mut args = vec!["fit", SCENE, "--mocap", &trial, "--scene-release"];
         args.extend(extra);
-        args.extend(["--out", out.to_str().unwrap()]);
-        let o = brb(&args);
-        let err = stderr(&o);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-        assert!(err.contains(culprit), "{args:?}: `{culprit}` not in {err}");
-        assert!(
-            nothing_written(&out),
-            "{args:?} wrote into {}",
-            out.display()
-        );
+        refused(args, culprit, &out);
     }
     // A clamped bench does not fly.
     let o = brb([
@@ -298,4 +303,91 @@ fn nelder_mead_on_a_tiny_budget_evaluates_its_first_simplex_and_stops() {
         3,
         "{rows}"
     );
+}
+
+/// `--average KEY=START:STOP:N` scores each candidate by the mean of its objectives over the
+/// grid's points: the start point's objective averaged over two start angles of the crank is
+/// the mean of the two objectives each angle gives alone.
+#[test]
+fn an_averaged_objective_is_the_mean_of_the_points_objectives() {
+    let dir = common::temp_dir("fit-average");
+    let trial = synthetic_trial(&dir.join("trials"), "undulating", 0.3, &[]);
+    let start_objective = |extra: &[&str], name: &str| {
+        let out = dir.join(name);
+        let mut args = vec!["--method", "nelder-mead", "--max-evals", "2"];
+        args.extend(extra);
+        fit(&[&trial], &[], &args, &out);
+        let rows = std::fs::read_to_string(out.join("fit.csv")).unwrap();
+        let header: Vec<&str> = rows.lines().next().unwrap().split(',').collect();
+        let column = header.iter().position(|h| *h == "objective").unwrap();
+        let first: Vec<&str> = rows.lines().nth(1).unwrap().split(',').collect();
+        (
+            first[column].parse::<f64>().unwrap(),
+            json(&out.join("fit.json")),
+        )
+    };
+    let (at_0, _) = start_objective(&["--set", "crank.start_deg=0"], "at-0");
+    let (at_180, _) = start_objective(&["--set", "crank.start_deg=180"], "at-180");
+    let (mean, report) = start_objective(&["--average", "crank.start_deg=0:180:2"], "mean");
+    assert!(
+        (at_0 - at_180).abs() > 1e-6 * at_0,
+        "the two phases score alike ({at_0}, {at_180}): the test would not see an average"
+    );
+    let expected = 0.5 * (at_0 + at_180);
+    assert!(
+        (mean - expected).abs() <= 1e-9 * expected,
+        "averaged {mean}, mean of the two {expected} ({at_0}, {at_180})"
+    );
+    assert_eq!(report["average"][0], "crank.start_deg=0:180:2");
+    let plots: Vec<String> = std::fs::read_dir(dir.join("mean"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(
+        plots.iter().any(|f| f.starts_with("fit-undulating")),
+        "{plots:?}"
+    );
+}
+
+/// `--average` refuses a grid without its number of points, a fitted key, a key `--set`
+/// fixes, and a key each trial's let-go sets; nothing is written.
+#[test]
+fn a_bad_average_exits_2_and_writes_nothing() {
+    let dir = common::temp_dir("fit-average-bad");
+    let trial = synthetic_trial(&dir.join("trials"), "undulating", 0.1, &[]);
+    let trial = trial.display().to_string();
+    let out = dir.join("out");
+    let cases: [(&[&str], &str); 4] = [
+        (
+            &["--average", "crank.start_deg=0:270", "--scene-release"],
+            "START:STOP:N",
+        ),
+        (
+            &["--average", "aero.lift_scale=0.3:0.8:2", "--scene-release"],
+            "also fitted",
+        ),
+        (
+            &[
+                "--average",
+                "crank.start_deg=0:270:4",
+                "--set",
+                "crank.start_deg=90",
+                "--scene-release",
+            ],
+            "--set",
+        ),
+        (&["--average", "flight.release_speed_m_s=1:2:2"], "let-go"),
+    ];
+    for (extra, culprit) in cases {
+        let mut args = vec![
+            "fit",
+            SCENE,
+            "--mocap",
+            &trial,
+            "--param",
+            "aero.lift_scale=0.3:0.8",
+        ];
+        args.extend(extra);
+        refused(args, culprit, &out);
+    }
 }

@@ -463,3 +463,59 @@ fn bench_with_give_balances_and_stays_symmetric() {
     );
     assert!(lift < 1e-2 && lift < 3.0 * lift_rigid.max(1e-4), "{lift}");
 }
+
+/// The give's taper (`wing.membrane_taper`) only sets each strip's spring: every free strip of
+/// a tapered membrane twists exactly as it would on an untapered one whose stiffness is that
+/// strip's, k' ((l6 - r) / (l6 - R2))^n; at R2 the taper changes nothing, outboard the strips
+/// twist more and inboard less, and the tied root strips do not twist at all.
+#[test]
+fn a_tapered_give_twists_each_strip_as_its_own_stiffness_says() {
+    let base = [
+        "flight.throw_s=0",
+        "aero.wind_m_s=[3.0, 0.0, -1.0]",
+        "wing.membrane_k_mnm_per_rad_m=85",
+    ];
+    let twists = |sets: &[&str]| {
+        let mut all = base.to_vec();
+        all.extend(sets);
+        let m = model("scenes/flight-undulating.toml", &all);
+        let mut sim = brb::sim::Simulation::new(&m).unwrap();
+        sim.aero.apply(&m, &mut sim.world, 0.0);
+        let twists: Vec<f64> = sim.aero.strips[0].iter().map(|f| f.twist).collect();
+        drop(sim);
+        (m, twists)
+    };
+    let (m, tapered) = twists(&["wing.membrane_taper=1.25"]);
+    let (_, uniform) = twists(&["wing.membrane_taper=0"]);
+    let w = &m.wing;
+    let mut outboard_more = 0;
+    for (k, s) in m.aero.strips.iter().enumerate() {
+        if s.tied {
+            assert_eq!(tapered[k], 0.0, "tied strip {k}");
+            continue;
+        }
+        let taper = ((w.l6 - s.r) / (w.l6 - w.r2)).powf(1.25);
+        let own = format!("wing.membrane_k_mnm_per_rad_m={}", 85.0 * taper);
+        let (_, alone) = twists(&["wing.membrane_taper=0", &own]);
+        assert!(
+            (tapered[k] - alone[k]).abs() <= 1e-12,
+            "strip {k} at {:.1} mm: {} against {}",
+            s.r * 1e3,
+            tapered[k],
+            alone[k]
+        );
+        if s.r > w.r2 && tapered[k] > uniform[k] {
+            outboard_more += 1;
+        }
+        if s.r < w.r2 {
+            assert!(tapered[k] <= uniform[k], "strip {k} inboard of R2");
+        }
+    }
+    let outboard = m.aero.strips.iter().filter(|s| s.r > w.r2).count();
+    assert!(
+        outboard > 3 && outboard_more == outboard,
+        "{outboard_more} of {outboard}"
+    );
+    // At R2 itself the stiffness is k' whatever the taper.
+    assert!((w.membrane_k_at(w.r2).unwrap() - 85.0e-3).abs() < 1e-15);
+}

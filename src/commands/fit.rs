@@ -10,11 +10,13 @@
 //! logged in the order the optimiser asked for it, so a seed gives the same evaluations
 //! whatever the job count. At the best point the objective's curvature gives each
 //! parameter's uncertainty; held-out trials and leave-one-out folds are scored on the same
-//! terms.
+//! terms. `--average KEY=START:STOP:N` flies each candidate at every point of that grid of a
+//! key nobody measured (the beat's phase at the let-go, `crank.start_deg`) and scores the
+//! mean of the points' objectives, so that the fit does not tune to one lucky value of it.
 
 use super::error::{create_dir, Error};
 use super::runner as cli;
-use super::sweep::{check_overrides, toml_value, Axis};
+use super::sweep::{check_overrides, points, toml_value, Axis};
 use super::validate;
 use crate::analysis::flight::{FlightMetrics, Trajectory};
 use crate::analysis::mocap::{Correction, Trial};
@@ -83,6 +85,8 @@ pub struct FitOptions {
     /// Hold each flight to its trial's pitch (`brb validate --hold-pitch`): the objective
     /// then leaves out the pitch's terms and takes the flapping frequencies from the strokes.
     pub hold_pitch: bool,
+    /// `KEY=START:STOP:N`: the grids each candidate's objective is averaged over.
+    pub average: Vec<String>,
     pub progress: bool,
 }
 
@@ -264,11 +268,14 @@ pub struct Evaluation {
 struct Scorer<'a> {
     opts: &'a FitOptions,
     params: &'a [Param],
+    /// The scene changes of each point of `--average`'s grid (one empty list without it).
+    points: Vec<Vec<String>>,
 }
 
 impl Scorer<'_> {
-    fn sets(&self, target: &Target, x: &[f64]) -> Vec<String> {
+    fn sets(&self, target: &Target, point: &[String], x: &[f64]) -> Vec<String> {
         let mut sets = target.sets.clone();
+        sets.extend(point.iter().cloned());
         sets.extend(
             self.params
                 .iter()
@@ -278,24 +285,42 @@ impl Scorer<'_> {
         sets
     }
 
-    /// The candidate `x` flown for each target: its terms, and the first failure.
+    /// The candidate `x` flown for each target at each point: its terms, and the first
+    /// failure. Over several points each term is the root mean square of the points' residuals
+    /// with the sign of their mean, so the objective is the mean of the points' objectives.
     fn score(&self, x: &[f64], targets: &[Target]) -> (Vec<Term>, Option<String>) {
         let mut terms = Vec::new();
         let mut error = None;
         for t in targets {
-            match self.fly(t, x) {
-                Ok(flown) => terms.extend(self.terms(t, Some(&flown))),
-                Err(e) => {
-                    error.get_or_insert(format!("{}: {e}", t.name));
-                    terms.extend(self.terms(t, None));
-                }
+            let at_points: Vec<(Vec<Term>, Option<String>)> = self
+                .points
+                .par_iter()
+                .map(|point| match self.fly(t, point, x) {
+                    Ok(flown) => (self.terms(t, Some(&flown)), None),
+                    Err(e) => (self.terms(t, None), Some(format!("{}: {e}", t.name))),
+                })
+                .collect();
+            error = error.or_else(|| at_points.iter().find_map(|(_, e)| e.clone()));
+            match at_points.as_slice() {
+                [(only, _)] => terms.extend(only.iter().cloned()),
+                all => terms.extend((0..all[0].0.len()).map(|k| {
+                    let rs: Vec<f64> = all.iter().map(|(ts, _)| ts[k].residual).collect();
+                    let n = rs.len() as f64;
+                    let mean = rs.iter().sum::<f64>() / n;
+                    let rms = (rs.iter().map(|r| r * r).sum::<f64>() / n).sqrt();
+                    Term {
+                        residual: if mean < 0.0 { -rms } else { rms },
+                        ..all[0].0[k].clone()
+                    }
+                })),
             }
         }
         (terms, error)
     }
 
-    fn fly(&self, t: &Target, x: &[f64]) -> Result<Flown, Error> {
-        let mut model = cli::load_model(&self.opts.scene, &self.sets(t, x), self.opts.duration)?;
+    fn fly(&self, t: &Target, point: &[String], x: &[f64]) -> Result<Flown, Error> {
+        let sets = self.sets(t, point, x);
+        let mut model = cli::load_model(&self.opts.scene, &sets, self.opts.duration)?;
         model.flight.pitch_hold = t.hold.clone();
         let run = crate::sim::run(&model).map_err(|(_, e)| Error::sim(&model.name)(e))?;
         Ok(Flown {
@@ -550,6 +575,8 @@ pub struct FitReport {
     pub objective: Objective,
     pub seed: u64,
     pub params: Vec<Param>,
+    /// `--average`'s grids, as given: each objective is the mean over their points.
+    pub average: Vec<String>,
     pub fit: Fold,
     /// With `--leave-one-out`: one fold per trial, fitted on the others.
     pub leave_one_out: Vec<Fold>,
@@ -614,19 +641,24 @@ pub fn run(opts: &FitOptions, command: &str) -> Result<FitReport, Error> {
     let scorer = Scorer {
         opts,
         params: &params,
+        points: average_points(opts, &axes, targets.iter().chain(&holdout))?,
     };
-    // Every trial's scene at both corners of the box: a bad key or value exits before a run.
+    // Every trial's scene at both corners of the box and at every point averaged over: a bad
+    // key or value exits before a run.
     for t in targets.iter().chain(&holdout) {
         for corner in [
             params.iter().map(|p| p.low).collect::<Vec<_>>(),
             params.iter().map(|p| p.high).collect(),
         ] {
-            let model = cli::load_model(&opts.scene, &scorer.sets(t, &corner), opts.duration)?;
-            if model.fuselage.clamped {
-                return Err(Error::Usage(format!(
-                    "{}: a clamped bench scene does not fly; fit needs `fuselage.clamped = false`",
-                    opts.scene.display()
-                )));
+            for point in &scorer.points {
+                let sets = scorer.sets(t, point, &corner);
+                let model = cli::load_model(&opts.scene, &sets, opts.duration)?;
+                if model.fuselage.clamped {
+                    return Err(Error::Usage(format!(
+                        "{}: a clamped bench scene does not fly; fit needs `fuselage.clamped = false`",
+                        opts.scene.display()
+                    )));
+                }
             }
         }
     }
@@ -658,12 +690,71 @@ pub fn run(opts: &FitOptions, command: &str) -> Result<FitReport, Error> {
         objective: opts.objective,
         seed: opts.seed,
         params: params.clone(),
+        average: opts.average.clone(),
         fit,
         leave_one_out,
         files: Vec::new(),
     };
     report.files = write_outputs(opts, &scorer, &targets, &holdout, &report, &log, &fold_logs)?;
     Ok(report)
+}
+
+/// `--average`'s grid as scene changes, one list per point (one empty list without it). Its
+/// keys may be neither fitted (`params`), nor fixed by `--set` or `--duration`, nor set by a
+/// trial's let-go or configuration.
+fn average_points<'a>(
+    opts: &FitOptions,
+    params: &[Axis],
+    targets: impl Iterator<Item = &'a Target>,
+) -> Result<Vec<Vec<String>>, Error> {
+    if opts.average.is_empty() {
+        return Ok(vec![Vec::new()]);
+    }
+    let axes = opts
+        .average
+        .iter()
+        .map(|a| Axis::parse_flag("--average", a))
+        .collect::<Result<Vec<_>, _>>()?;
+    check_overrides(&axes, &opts.sets, opts.duration, "--average")?;
+    let key = |s: &String| s.split_once('=').map(|(k, _)| k.trim().to_string());
+    let from_trials: Vec<String> = targets
+        .flat_map(|t| t.sets[opts.sets.len()..].iter().filter_map(key))
+        .collect();
+    for (i, a) in axes.iter().enumerate() {
+        if axes[..i].iter().any(|b| b.key == a.key) {
+            return Err(Error::Usage(format!(
+                "--average {}: the key is given twice",
+                a.key
+            )));
+        }
+        if a.n.is_none() {
+            return Err(Error::Usage(format!(
+                "--average {}={}:{}: give the number of points, START:STOP:N",
+                a.key, a.start, a.stop
+            )));
+        }
+        if params.iter().any(|p| p.key == a.key) {
+            return Err(Error::Usage(format!(
+                "--average {}: the key is also fitted by --param",
+                a.key
+            )));
+        }
+        if from_trials.contains(&a.key) {
+            return Err(Error::Usage(format!(
+                "--average {}: each trial's let-go or configuration sets it; average another key (crank.start_deg, the beat's phase at the let-go), or give --scene-release to average over the release",
+                a.key
+            )));
+        }
+    }
+    Ok(points(&axes, None, None)?
+        .into_iter()
+        .map(|values| {
+            axes.iter()
+                .zip(values)
+                .map(|(a, v)| format!("{}={}", a.key, toml_value(v)))
+                .collect()
+        })
+        .collect())
 }
 
 /// The scene's own values of the parameters, clamped into the box: Nelder-Mead's start.
@@ -781,7 +872,7 @@ fn fold(
     let (held_out, _) = if holdout.is_empty() {
         (Vec::new(), None)
     } else {
-        scorer.score(&best.params, holdout)
+        pool.install(|| scorer.score(&best.params, holdout))
     };
     bar.finish_and_clear();
     let log = log.into_inner().expect("the log is not poisoned");
@@ -941,23 +1032,45 @@ fn write_outputs(
     files.extend(plot::figure_files("fit-history.png"));
     let best_x: Vec<f64> = report.fit.estimates.iter().map(|e| e.value).collect();
     for t in targets.iter().chain(holdout) {
-        let Ok(Flown { flight: sim, .. }) = scorer.fly(t, &best_x) else {
+        // One fitted flight per point averaged over, each named by its point.
+        let flown: Vec<(String, Trajectory)> = scorer
+            .points
+            .iter()
+            .filter_map(|point| {
+                let f = scorer.fly(t, point, &best_x).ok()?;
+                let name = if point.is_empty() {
+                    "fitted simulation".to_string()
+                } else {
+                    format!("fitted, {}", point.join(", "))
+                };
+                Some((name, f.flight))
+            })
+            .collect();
+        if flown.is_empty() {
             continue;
-        };
-        let flights = [
-            Flight {
-                name: "fitted simulation",
-                flight: &sim,
-                colour: t.colour,
+        }
+        // The first point in the trial's colour, the others in the palette's after the
+        // three configurations'.
+        let mut flights: Vec<Flight> = flown
+            .iter()
+            .enumerate()
+            .map(|(i, (name, sim))| Flight {
+                name,
+                flight: sim,
+                colour: if i == 0 {
+                    t.colour
+                } else {
+                    (2 + i) % plot::PALETTE.len()
+                },
                 dashed: false,
-            },
-            Flight {
-                name: "trial",
-                flight: &t.measured,
-                colour: t.colour,
-                dashed: true,
-            },
-        ];
+            })
+            .collect();
+        flights.push(Flight {
+            name: "trial",
+            flight: &t.measured,
+            colour: t.colour,
+            dashed: true,
+        });
         files.extend(plot::write_flight_plots(
             dir,
             &format!("fit-{}", t.name),
@@ -1058,6 +1171,15 @@ pub fn table(r: &FitReport) -> String {
         "value",
         "sigma"
     );
+    if !r.average.is_empty() {
+        text.insert_str(
+            0,
+            &format!(
+                "each objective the mean over --average {}\n",
+                r.average.join(" --average ")
+            ),
+        );
+    }
     for e in &r.fit.estimates {
         text.push_str(&format!(
             "{:<34} {:>12.6} {:>12.6}   [{}, {}]\n",

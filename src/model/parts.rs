@@ -79,6 +79,8 @@ pub struct WingModel {
     /// The membrane's torsional stiffness about the spar per metre of span, N m/rad per m
     /// (`None`: rigid).
     pub membrane_k: Option<f64>,
+    /// The exponent n of the give's taper towards the tip (`membrane_k_at`).
+    pub membrane_taper: f64,
     /// Span of the tied inner edge, l7 sin Phi.
     pub tie_span: f64,
     /// Chordwise centre of mass behind the spar.
@@ -93,6 +95,13 @@ impl WingModel {
     /// Chord at spanwise position r of the quadrilateral planform.
     pub fn chord(&self, r: f64) -> f64 {
         planform::chord(self.l6, self.l7, self.cr, self.phi, r)
+    }
+
+    /// The membrane's torsional stiffness per metre of span at r, N m/rad per m: `membrane_k`
+    /// at R2, falling as ((l6 - r) / (l6 - R2))^n towards the tip (`None`: rigid).
+    pub fn membrane_k_at(&self, r: f64) -> Option<f64> {
+        let taper = ((self.l6 - r) / (self.l6 - self.r2)).max(0.0);
+        self.membrane_k.map(|k| k * taper.powf(self.membrane_taper))
     }
 }
 

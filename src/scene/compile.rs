@@ -223,6 +223,7 @@ fn compile_wing(loaded: &LoadedScene) -> Result<WingModel, SceneError> {
         feather_k: w.feather_k_mnm_per_rad * MNM,
         hindwing_tie: w.hindwing_tie,
         membrane_k: w.membrane_k_mnm_per_rad_m.map(|k| k * MNM),
+        membrane_taper: w.membrane_taper,
         tie_span: l7 * phi.sin(),
         com_chord: m_mem * s_mem / m1,
         i_ss: m_mem * ss_mem,

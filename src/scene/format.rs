@@ -94,6 +94,11 @@ pub struct Wing {
     /// load (src/sim/aero.rs, `give`; blade elements only). Absent: a rigid membrane.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub membrane_k_mnm_per_rad_m: Option<f64>,
+    /// How the give's stiffness falls towards the tip: k(r) = k' ((l6 - r) / (l6 - R2))^n,
+    /// k' the stiffness above at R2 (0: the same along the span). The foam is held along the
+    /// tie's edge near the root and free along its trailing edge outboard.
+    #[serde(default)]
+    pub membrane_taper: f64,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]

@@ -40,6 +40,7 @@ const MAX_THROW_S: f64 = 2.0;
 /// | `sim.max_crank_error_deg` | (0, 10] | |
 /// | `sim.max_loop_drift_mm` | (0, 10] mm | |
 /// | `aero.lift_scale`, `aero.drag_scale` | (0, 10] | |
+/// | `wing.membrane_taper` | [0, 4] | beyond, the give has no stiffness outboard of R2 |
 /// | `fuselage.com_height_mm` | [-200, 200] mm | no farther from D than about a wing's span |
 /// | `flight.throw_s` | [0, 2] s | a hand's throw, not a flight |
 /// | `sim.duration_s` | one step to [`MAX_DURATION_S`] | |
@@ -178,6 +179,15 @@ fn values(s: &LoadedScene) -> Result<(), SceneError> {
             "deg",
         ),
         ("aero.lift_scale", sc.aero.lift_scale, 0.0, 10.0, true, ""),
+        // Beyond a few the give's stiffness is gone outboard of R2.
+        (
+            "wing.membrane_taper",
+            sc.wing.membrane_taper,
+            0.0,
+            4.0,
+            false,
+            "",
+        ),
         ("aero.drag_scale", sc.aero.drag_scale, 0.0, 10.0, true, ""),
         // Farther than the wing's span from D is no centre of mass of this robot.
         (
@@ -418,6 +428,13 @@ fn aero(s: &LoadedScene) -> Result<(), SceneError> {
                 "needs aero.aoa = \"geometric\": the give turns each strip to its own air, and the paper's fixed angle has none".to_string(),
             ));
         }
+    }
+    if s.scene.wing.membrane_taper != 0.0 && s.scene.wing.membrane_k_mnm_per_rad_m.is_none() {
+        return Err(s.error(
+            "wing.membrane_taper",
+            "needs wing.membrane_k_mnm_per_rad_m: a rigid membrane has no give to taper"
+                .to_string(),
+        ));
     }
     // Its force at the root stands for the folded rotation's: alone it would be half a load.
     if a.added_mass_translation && !a.added_mass {

@@ -631,7 +631,7 @@ impl Stage {
                     f
                 };
                 // The tied strips' membrane is held by the tie along its inner edge.
-                let f = match m.wing.membrane_k {
+                let f = match m.wing.membrane_k_at(strip.r) {
                     Some(k) if !strip.tied => {
                         let spar = chord_point(o, f_frame, strip, 0.0);
                         give(f_frame, spar, k * strip.dr, out.twist, load)
