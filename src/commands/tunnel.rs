@@ -432,6 +432,7 @@ fn strip_shares(
         chord: 0.0,
         dr: 0.0,
         tied: false,
+        give_k: None,
     };
     m.aero
         .strips

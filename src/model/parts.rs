@@ -221,6 +221,9 @@ pub struct Strip {
     pub dr: f64,
     /// Inside the hindwing's tie: the strip moves with the frame (the wing at rest).
     pub tied: bool,
+    /// The membrane's spring about the spar, k(r) dr, N m/rad (`WingModel::membrane_k_at`):
+    /// `None` for a rigid membrane and for the tied strips, which the tie holds.
+    pub give_k: Option<f64>,
 }
 
 /// The body that carries a body-drag element.

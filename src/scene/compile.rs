@@ -244,6 +244,7 @@ fn strips(w: &WingModel, n: usize) -> Vec<Strip> {
                 chord: w.chord(r),
                 dr,
                 tied,
+                give_k: w.membrane_k_at(r).filter(|_| !tied).map(|k| k * dr),
             }
         })
     };

@@ -630,13 +630,12 @@ impl Stage {
                     f.point = p + f_frame.chord * (aft * strip.chord);
                     f
                 };
-                // The tied strips' membrane is held by the tie along its inner edge.
-                let f = match m.wing.membrane_k_at(strip.r) {
-                    Some(k) if !strip.tied => {
+                let f = match strip.give_k {
+                    Some(k) => {
                         let spar = chord_point(o, f_frame, strip, 0.0);
-                        give(f_frame, spar, k * strip.dr, out.twist, load)
+                        give(f_frame, spar, k, out.twist, load)
                     }
-                    _ => load(f_frame),
+                    None => load(f_frame),
                 };
                 let force = f.drag + f.lift;
                 loads.drag += f.drag;
@@ -661,6 +660,7 @@ impl Stage {
                         chord: m.wing.chord(m.wing.r2),
                         dr: 0.0,
                         tied: false,
+                        give_k: None,
                     };
                     let p = quarter_chord(origin, &wing, &r2);
                     let air = a.wind - rb.velocity_at_point(p);
