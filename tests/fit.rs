@@ -339,6 +339,20 @@ fn an_averaged_objective_is_the_mean_of_the_points_objectives() {
         "averaged {mean}, mean of the two {expected} ({at_0}, {at_180})"
     );
     assert_eq!(report["average"][0], "crank.start_deg=0:180:2");
+    // At the best point, each point alone: their mean is the fit's objective.
+    let at_points: Vec<f64> = report["at_points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["objective"].as_f64().unwrap())
+        .collect();
+    let best = report["fit"]["objective"].as_f64().unwrap();
+    assert_eq!(at_points.len(), 2);
+    let mean_at_points = 0.5 * (at_points[0] + at_points[1]);
+    assert!(
+        (mean_at_points - best).abs() <= 1e-9 * best,
+        "{at_points:?} against the fit's {best}"
+    );
     let plots: Vec<String> = std::fs::read_dir(dir.join("mean"))
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())

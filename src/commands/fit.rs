@@ -265,6 +265,7 @@ pub struct Evaluation {
 }
 
 /// The scene, the parameters and the trials: everything a candidate's score needs.
+#[derive(Clone)]
 struct Scorer<'a> {
     opts: &'a FitOptions,
     params: &'a [Param],
@@ -578,9 +579,20 @@ pub struct FitReport {
     /// `--average`'s grids, as given: each objective is the mean over their points.
     pub average: Vec<String>,
     pub fit: Fold,
+    /// With `--average`: the best point's objectives at each point of the grid, how much the
+    /// unmeasured key moves the fit.
+    pub at_points: Vec<PointScore>,
     /// With `--leave-one-out`: one fold per trial, fitted on the others.
     pub leave_one_out: Vec<Fold>,
     pub files: Vec<String>,
+}
+
+/// The fitted values scored at one point of `--average`'s grid alone.
+#[derive(Debug, Clone, Serialize)]
+pub struct PointScore {
+    pub sets: Vec<String>,
+    pub objective: f64,
+    pub held_out_objective: f64,
 }
 
 /// The phases of a fit's evaluations, as `fit.csv` names them.
@@ -666,6 +678,29 @@ pub fn run(opts: &FitOptions, command: &str) -> Result<FitReport, Error> {
     let start = start_point(opts, &targets[0], &params)?;
     create_dir(&opts.out)?;
     let (fit, log) = fold(&scorer, &targets, &holdout, &start, &pool, opts)?;
+    let best: Vec<f64> = fit.estimates.iter().map(|e| e.value).collect();
+    let at_points = match scorer.points.len() {
+        1 => Vec::new(),
+        _ => scorer
+            .points
+            .iter()
+            .map(|point| {
+                let alone = Scorer {
+                    points: vec![point.clone()],
+                    ..scorer.clone()
+                };
+                let score = |trials: &[Target]| match trials {
+                    [] => 0.0,
+                    _ => objective(&pool.install(|| alone.score(&best, trials)).0),
+                };
+                PointScore {
+                    sets: point.clone(),
+                    objective: score(&targets),
+                    held_out_objective: score(&holdout),
+                }
+            })
+            .collect(),
+    };
     // Each fold: fitted on all trials but one, scored on that one; its evaluations go to
     // fit-without-TRIAL.csv.
     let mut leave_one_out = Vec::new();
@@ -692,6 +727,7 @@ pub fn run(opts: &FitOptions, command: &str) -> Result<FitReport, Error> {
         params: params.clone(),
         average: opts.average.clone(),
         fit,
+        at_points,
         leave_one_out,
         files: Vec::new(),
     };
@@ -1201,6 +1237,17 @@ pub fn table(r: &FitReport) -> String {
         }
     };
     terms("fitted trials", &r.fit.terms, r.fit.objective, &mut text);
+    if !r.at_points.is_empty() {
+        text.push_str("the fitted values at each point alone: objective (held out)\n");
+        for p in &r.at_points {
+            text.push_str(&format!(
+                "  {:<40} {:>10.4} ({:.4})\n",
+                p.sets.join(", "),
+                p.objective,
+                p.held_out_objective
+            ));
+        }
+    }
     terms(
         "held-out trials",
         &r.fit.held_out,
