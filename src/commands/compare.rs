@@ -262,13 +262,9 @@ fn check_axes_keep_the_release(
     sets: &[String],
     scene_sets: &[Vec<String>],
 ) -> Result<(), Error> {
-    let key = |s: &String| s.split_once('=').map(|(k, _)| k.trim().to_string());
+    let from_trials = validate::keys_set_by_trials(sets.len(), scene_sets);
     for a in &e.axes {
-        let from_trial = scene_sets
-            .iter()
-            .flat_map(|own| own[sets.len()..].iter().filter_map(key))
-            .any(|k| k == a.key);
-        if from_trial {
+        if from_trials.contains(&a.key) {
             return Err(Error::Usage(format!(
                 "--vary {}: with --mocap each scene is released as its trial let go; vary another key (crank.start_deg, the beat's phase at the let-go), or give --scene-release to vary the release",
                 a.key

@@ -752,10 +752,7 @@ fn average_points<'a>(
         .map(|a| Axis::parse_flag("--average", a))
         .collect::<Result<Vec<_>, _>>()?;
     check_overrides(&axes, &opts.sets, opts.duration, "--average")?;
-    let key = |s: &String| s.split_once('=').map(|(k, _)| k.trim().to_string());
-    let from_trials: Vec<String> = targets
-        .flat_map(|t| t.sets[opts.sets.len()..].iter().filter_map(key))
-        .collect();
+    let from_trials = validate::keys_set_by_trials(opts.sets.len(), targets.map(|t| &t.sets));
     for (i, a) in axes.iter().enumerate() {
         if axes[..i].iter().any(|b| b.key == a.key) {
             return Err(Error::Usage(format!(

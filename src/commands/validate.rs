@@ -440,6 +440,20 @@ pub fn run(opts: &ValidateOptions) -> Result<Validation, Error> {
     write_outputs(&opts.out, report, &sim, &measured, colour)
 }
 
+/// The keys that each trial's own scene changes set (its let-go, and in `brb fit` its
+/// configuration): those of each of `scene_sets` after the first `common`, which are the
+/// options' own `--set`s that every scene shares.
+pub fn keys_set_by_trials<'a>(
+    common: usize,
+    scene_sets: impl IntoIterator<Item = &'a Vec<String>>,
+) -> Vec<String> {
+    scene_sets
+        .into_iter()
+        .flat_map(|own| own[common..].iter())
+        .filter_map(|s| s.split_once('=').map(|(k, _)| k.trim().to_string()))
+        .collect()
+}
+
 /// The release asked for, and the scene overrides `sets` with what gives it: the let-go
 /// state of the trial read from `file` (its flight `whole`), which no `--set` may also give,
 /// or the scene's own.
