@@ -1,6 +1,7 @@
 //! Metrics: the numbers a run is summarised by, reduced from its samples.
 
 use super::flight::{FlightMetrics, Trajectory};
+use super::signal;
 use crate::model::Model;
 use crate::sim::ground::FlightEnd;
 use crate::sim::probe::Sample;
@@ -218,7 +219,7 @@ pub fn bench(model: &Model, run: &Run, window: f64, wall_s: f64) -> Metrics {
         aero_pitch_amplitude_nm: half_swing(&|s| s.aero_pitch),
         angle_of_attack_mid_deg: aoa_mid(&tail, 0.5 * (up + down)).to_degrees(),
         reynolds: last.reynolds,
-        flight: (!model.fuselage.clamped).then(|| flight_metrics(samples)),
+        flight: (!model.fuselage.clamped).then(|| flight_metrics(model, run)),
         stalled: false,
         stall: None,
         flight_end: run.end.as_ref().map(|e| match e {
@@ -267,8 +268,31 @@ pub fn bench(model: &Model, run: &Run, window: f64, wall_s: f64) -> Metrics {
 }
 
 /// The flight metrics of a simulated flight.
-pub fn flight_metrics(samples: &[Sample]) -> FlightMetrics {
-    Trajectory::of_samples(samples).metrics()
+/// A flight's metrics ([`Trajectory::metrics`]). Held to a trial's pitch (`brb validate
+/// --hold-pitch`) the body barely rocks and the pitch band's beats are the servo's residual,
+/// so a held flight's flapping frequencies are its strokes' ([`stroke_frequencies`]).
+pub fn flight_metrics(model: &Model, run: &Run) -> FlightMetrics {
+    let mut m = Trajectory::of_samples(&run.samples).metrics();
+    if model.flight.pitch_hold.is_some() {
+        [m.flap_frequency_early_hz, m.flap_frequency_late_hz] = stroke_frequencies(run);
+    }
+    m
+}
+
+/// The flapping frequency from the strokes' maxima over the first and the last third of a
+/// run (the thirds the metrics' early and late frequencies take).
+pub fn stroke_frequencies(run: &Run) -> [f64; 2] {
+    let end = run.samples.last().map_or(0.0, |s| s.t);
+    let between = |from: f64, to: f64| {
+        let maxima: Vec<f64> = run
+            .extrema
+            .iter()
+            .filter(|(t, _, is_max)| *is_max && *t >= from && *t <= to)
+            .map(|e| e.0)
+            .collect();
+        signal::rate(&maxima).unwrap_or(f64::NAN)
+    };
+    [between(0.0, end / 3.0), between(end - end / 3.0, end)]
 }
 
 /// Mean angle of attack at R2 where the mean theta_A crosses `mid`, interpolated between

@@ -342,7 +342,7 @@ pub fn table(c: &Comparison) -> String {
     });
     let mut s = text_table("metric", &c.scenes, rows);
     if c.trials.iter().any(|t| t.hold.is_some()) {
-        s.push_str("each flight held to its trial's pitch (--hold-pitch): the loads at the trials' attitudes; the pitch rows are the trials' by construction and the pitch band's beats the servo's residual (the strokes' flapping: flap_frequency_last_second_hz)\n");
+        s.push_str("each flight held to its trial's pitch (--hold-pitch): the loads at the trials' attitudes; the pitch rows are the trials' by construction, the pitch oscillation is the servo's residual, and the simulated flights' flapping frequencies are their strokes'\n");
     }
     for (name, end) in c.scenes.iter().zip(&c.ends) {
         if let Some(e) = end {

@@ -19,6 +19,7 @@ use super::runner as cli;
 use super::sweep::{check_overrides, points, toml_value, Axis};
 use super::validate;
 use crate::analysis::flight::{FlightMetrics, Trajectory};
+use crate::analysis::metrics;
 use crate::analysis::mocap::{Correction, Trial};
 use crate::model::{AbdomenConfig, PitchHold};
 use crate::output::plot::{self, Chart, Flight, Series};
@@ -192,11 +193,11 @@ struct Target {
     hold: Option<PitchHold>,
 }
 
-/// A candidate's flight for one trial: its track, and with the pitch held, its strokes'
-/// early and late flapping frequencies.
+/// A candidate's flight for one trial: its track and its metrics (with the pitch held, the
+/// strokes' flapping frequencies: [`metrics::flight_metrics`]).
 struct Flown {
     flight: Trajectory,
-    strokes: Option<[f64; 2]>,
+    metrics: FlightMetrics,
 }
 
 impl Target {
@@ -326,7 +327,7 @@ impl Scorer<'_> {
         let run = crate::sim::run(&model).map_err(|(_, e)| Error::sim(&model.name)(e))?;
         Ok(Flown {
             flight: Trajectory::of_samples(&run.samples),
-            strokes: t.hold.is_some().then(|| validate::stroke_frequencies(&run)),
+            metrics: metrics::flight_metrics(&model, &run),
         })
     }
 
@@ -341,19 +342,7 @@ impl Scorer<'_> {
         let mut out = Vec::new();
         let objective = self.opts.objective;
         if objective != Objective::Curves {
-            let sim_fields = sim.map(|s| {
-                let mut fields = s.flight.metrics().fields();
-                if let Some([early, late]) = s.strokes {
-                    for (name, v) in fields.iter_mut() {
-                        match *name {
-                            "flap_frequency_early_hz" => *v = early,
-                            "flap_frequency_late_hz" => *v = late,
-                            _ => {}
-                        }
-                    }
-                }
-                fields
-            });
+            let sim_fields = sim.map(|s| s.metrics.fields());
             let trial_fields = t.metrics.fields();
             for (name, tol) in METRIC_TOLERANCES {
                 let trial = value(&trial_fields, name);

@@ -8,7 +8,7 @@ use crate::analysis::flight::{
     FlightMetrics, LetGo, Trajectory, WindowLoads, CURVE_STEP_S, CURVE_WINDOW_S,
 };
 use crate::analysis::mocap::{self, Correction, Trial, TrialInfo};
-use crate::analysis::signal;
+use crate::analysis::{metrics, signal};
 use crate::model::{Model, PitchHold};
 use crate::output::plot::{self, Flight};
 use crate::output::write_atomic;
@@ -100,11 +100,6 @@ pub struct HoldReport {
     /// centre of mass aft that would give it at a level attitude (moment / weight), mm.
     pub moment_nm: f64,
     pub com_aft_mm: f64,
-    /// The held body barely rocks, so the pitch band's beats (the metrics' flapping
-    /// frequencies) are the servo's residual; the strokes' maxima give the flapping over the
-    /// same first and last thirds of the flight instead.
-    pub stroke_frequency_early_hz: f64,
-    pub stroke_frequency_late_hz: f64,
     pub windows: Vec<HoldWindow>,
     /// The moment against the flight's state ([`missing_moment`]); none where the flight is
     /// too short for it.
@@ -224,10 +219,7 @@ impl HoldReport {
             .map(|s| (s.rpy[1] - hold.at(s.t).0).powi(2))
             .sum::<f64>()
             / samples.len().max(1) as f64;
-        let [early, late] = stroke_frequencies(run);
         HoldReport {
-            stroke_frequency_early_hz: early,
-            stroke_frequency_late_hz: late,
             below_hz: HOLD_BELOW_HZ,
             servo_hz: hold.frequency_hz,
             pitch_miss_rms_deg: miss.sqrt().to_degrees(),
@@ -416,7 +408,7 @@ pub fn run(opts: &ValidateOptions) -> Result<Validation, Error> {
     let mut report = compare(
         &model.name,
         &sim,
-        &sim.metrics(),
+        &metrics::flight_metrics(&model, &result.run),
         &trial,
         &measured,
         result.metrics.flight_end.clone(),
@@ -609,23 +601,6 @@ fn scaled_torque_curve(model: &Model, scale: f64) -> String {
     format!("band.torque_curve=[{}]", points.join(", "))
 }
 
-/// The flapping frequency from the strokes' maxima over the first and the last third of a
-/// run (the thirds the metrics' early and late frequencies take): what a held flight flaps
-/// at, whose pitch band is the servo's residual.
-pub fn stroke_frequencies(run: &Run) -> [f64; 2] {
-    let end = run.samples.last().map_or(0.0, |s| s.t);
-    let between = |from: f64, to: f64| {
-        let maxima: Vec<f64> = run
-            .extrema
-            .iter()
-            .filter(|(t, _, is_max)| *is_max && *t >= from && *t <= to)
-            .map(|e| e.0)
-            .collect();
-        signal::rate(&maxima).unwrap_or(f64::NAN)
-    };
-    [between(0.0, end / 3.0), between(end - end / 3.0, end)]
-}
-
 /// The whole robot's mass, as the simulation assembles it.
 fn robot_mass(model: &Model) -> Result<f64, Error> {
     let world = assemble(model, Pose::IDENTITY).map_err(Error::sim(&model.name))?;
@@ -741,8 +716,8 @@ pub fn table(v: &Validation) -> String {
     }
     if let Some(h) = &v.hold {
         s.push_str(&format!(
-            "pitch held to the trial's below {} Hz by a {} Hz servo on the fuselage (miss {:.2} deg RMS): the metrics are those of the loads at the trial's attitude; the held body barely rocks, so the pitch band's oscillation and beats below are the servo's residual, and the strokes flap at {:.2} Hz early and {:.2} Hz late\n",
-            h.below_hz, h.servo_hz, h.pitch_miss_rms_deg, h.stroke_frequency_early_hz, h.stroke_frequency_late_hz
+            "pitch held to the trial's below {} Hz by a {} Hz servo on the fuselage (miss {:.2} deg RMS): the metrics are those of the loads at the trial's attitude; the held body barely rocks, so the pitch band's oscillation below is the servo's residual, and the flapping frequencies are the strokes'\n",
+            h.below_hz, h.servo_hz, h.pitch_miss_rms_deg
         ));
     }
     s.push_str(&format!(
