@@ -1,8 +1,8 @@
 //! The same scene and settings give the same bytes: two runs of the binary, identical CSVs
 //! and identical `--json` metrics apart from the wall-clock fields.
 //!
-//! Sweeps with 1 and 2 `--jobs` (and their merged shards): `tests/sweep.rs`. Not yet covered
-//! (the command does not exist yet): compares.
+//! Sweeps with 1 and 2 `--jobs` (and their merged shards): `tests/sweep.rs`; compares with 1
+//! and 2 `--jobs`: `tests/compare.rs`.
 
 mod common;
 
@@ -45,4 +45,39 @@ fn the_undulating_flight_twice_gives_identical_outputs() {
         &[],
         "flight-undulating",
     );
+}
+
+/// The tests compare brb's JSON numbers exactly (an ensemble's run against the same `brb
+/// run`, a fitted value against its layer read back), so JSON must read back the double that
+/// was written: serde_json's default float parser may land an ulp off a 17-digit number
+/// (`float_roundtrip` in Cargo.toml makes it exact). A flight's metrics, read and written
+/// again, are the same text, and a number this run's pitch mean once read wrong (an ensemble
+/// against `brb run` in tests/compare.rs, with the loads of a turning strip) reads right.
+#[test]
+fn json_numbers_read_back_as_written() {
+    let out = common::temp_dir("determinism-json");
+    let o = common::brb([
+        "run",
+        "scenes/turning-loads/flight-undulating.toml",
+        "--duration",
+        "0.3",
+        "--no-record",
+        "--json",
+        "--set",
+        "flight.release_speed_m_s=2",
+        "--set",
+        "flight.release_pitch_rate_deg_s=0",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let line = common::stdout(&o).lines().next().unwrap().to_string();
+    let parsed: serde_json::Value = serde_json::from_str(&line).unwrap();
+    assert_eq!(serde_json::to_string(&parsed).unwrap(), line);
+    let once_misread = "-2.3496797660448006";
+    assert_eq!(
+        serde_json::from_str::<f64>(once_misread).unwrap(),
+        once_misread.parse::<f64>().unwrap()
+    );
+    let _ = std::fs::remove_dir_all(&out);
 }
