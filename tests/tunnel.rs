@@ -246,15 +246,24 @@ fn the_centre_of_mass_reported_for_a_trim_trims_there() {
         );
         assert!((shift.z - row.up_mm).abs() < 1e-6, "{shift:?} vs {row:?}");
         let after = tunnel::run(&opts(sets, None)).unwrap();
+        // The robot's bodies sit elsewhere, so the same motion is computed in other
+        // coordinates, and 0.7 s of flapping grows that roundoff: to 4e-10 of the normal
+        // force with the loads of a turning strip (`scenes/turning-loads/`), under 1e-12 N
+        // with the flight scenes' own. Any physical change is orders above either.
         let (p, q) = (&before.points, &after.points);
         for (p, q) in p.iter().zip(q) {
+            let same = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-3);
             assert!(
-                (q.normal_force_n - p.normal_force_n).abs() < 1e-12,
-                "the air changed"
+                same(q.normal_force_n, p.normal_force_n),
+                "the air changed: {} N against {} N",
+                q.normal_force_n,
+                p.normal_force_n
             );
             assert!(
-                (q.forward_force_n - p.forward_force_n).abs() < 1e-12,
-                "the air changed"
+                same(q.forward_force_n, p.forward_force_n),
+                "the air changed: {} N against {} N",
+                q.forward_force_n,
+                p.forward_force_n
             );
         }
         println!(
