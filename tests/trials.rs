@@ -143,3 +143,54 @@ fn held_to_the_trials_attitude_the_loads_fly_the_abdomen_trials() {
         airborne[1]
     );
 }
+
+/// A held flight's flapping-frequency curve, like its table's beats, is counted on its
+/// strokes: the body barely rocks, and the fixed flight's pitch band read 4.08 Hz early where
+/// its strokes beat at 8.19 Hz. Every window lies within the first and last thirds' beats
+/// (5 % either side: a 0.5 s window holds three or four strokes), and the band runs down.
+#[test]
+fn a_held_flights_beat_curve_is_its_strokes() {
+    let out = common::temp_dir("trials-held-curve");
+    let o = common::brb([
+        "validate",
+        "scenes/flight-fixed.toml",
+        "--mocap",
+        "assets/mocap/fixed.csv",
+        "--hold-pitch",
+        "--json",
+        "--no-record",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let _ = std::fs::remove_dir_all(&out);
+    let sim = |metric: &str| {
+        json["rows"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["metric"] == metric)
+            .unwrap()["sim"]
+            .as_f64()
+            .unwrap()
+    };
+    let (early, late) = (
+        sim("flap_frequency_early_hz"),
+        sim("flap_frequency_late_hz"),
+    );
+    let curve: Vec<f64> = json["flap_frequency_curve"]["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p[1].as_f64().unwrap())
+        .collect();
+    assert!(curve.len() >= 5, "{curve:?}");
+    for f in &curve {
+        assert!(
+            *f > 0.95 * late && *f < 1.05 * early,
+            "{f:.2} Hz outside the thirds' {late:.2}-{early:.2} Hz: {curve:?}"
+        );
+    }
+    assert!(curve[0] > curve[curve.len() - 1], "{curve:?}");
+}

@@ -260,18 +260,24 @@ fn windowed(
     measure: impl Fn(&[f64], f64, f64) -> f64,
 ) -> Vec<(f64, f64)> {
     let n = track.t.len();
-    if n < 2 || track.t[n - 1] - track.t[0] < window {
+    if n < 2 {
         return Vec::new();
     }
     let band = pitch_band(track);
-    let (t0, t1) = (track.t[0], track.t[n - 1]);
-    let count = ((t1 - t0 - window) / step + 1e-9).floor() as usize + 1;
-    (0..count)
-        .map(|i| {
-            let from = t0 + i as f64 * step;
-            (from + 0.5 * window, measure(&band, from, from + window))
-        })
+    curve_windows(track.t[0], track.t[n - 1], window, step)
+        .map(|from| (from + 0.5 * window, measure(&band, from, from + window)))
         .collect()
+}
+
+/// The starts of the sliding windows of `window` seconds every `step` seconds that lie wholly
+/// inside `[t0, t1]`: the grid of every curve a flight is compared by.
+pub fn curve_windows(t0: f64, t1: f64, window: f64, step: f64) -> impl Iterator<Item = f64> {
+    let count = if t1 - t0 < window {
+        0
+    } else {
+        ((t1 - t0 - window) / step + 1e-9).floor() as usize + 1
+    };
+    (0..count).map(move |i| t0 + i as f64 * step)
 }
 
 /// The flapping frequency in sliding windows: (window centre, Hz).

@@ -1,6 +1,6 @@
 //! Metrics: the numbers a run is summarised by, reduced from its samples.
 
-use super::flight::{FlightMetrics, Trajectory};
+use super::flight::{curve_windows, FlightMetrics, Trajectory};
 use super::signal;
 use crate::model::Model;
 use crate::sim::ground::FlightEnd;
@@ -283,16 +283,31 @@ pub fn flight_metrics(model: &Model, run: &Run) -> FlightMetrics {
 /// run (the thirds the metrics' early and late frequencies take).
 pub fn stroke_frequencies(run: &Run) -> [f64; 2] {
     let end = run.samples.last().map_or(0.0, |s| s.t);
-    let between = |from: f64, to: f64| {
-        let maxima: Vec<f64> = run
-            .extrema
-            .iter()
-            .filter(|(t, _, is_max)| *is_max && *t >= from && *t <= to)
-            .map(|e| e.0)
-            .collect();
-        signal::rate(&maxima).unwrap_or(f64::NAN)
-    };
-    [between(0.0, end / 3.0), between(end - end / 3.0, end)]
+    [
+        stroke_rate(run, 0.0, end / 3.0),
+        stroke_rate(run, end - end / 3.0, end),
+    ]
+}
+
+/// The strokes' flapping frequency in the windows of the flapping-frequency curve
+/// ([`Trajectory::flap_frequency_curve`]) over a run from its release: (window centre, Hz).
+/// What a held flight's curve is, its pitch band being the servo's residual.
+pub fn stroke_frequency_curve(run: &Run, window: f64, step: f64) -> Vec<(f64, f64)> {
+    let end = run.samples.last().map_or(0.0, |s| s.t);
+    curve_windows(0.0, end, window, step)
+        .map(|from| (from + 0.5 * window, stroke_rate(run, from, from + window)))
+        .collect()
+}
+
+/// Stroke maxima a second between `from` and `to`; NaN with fewer than two.
+fn stroke_rate(run: &Run, from: f64, to: f64) -> f64 {
+    let maxima: Vec<f64> = run
+        .extrema
+        .iter()
+        .filter(|(t, _, is_max)| *is_max && *t >= from && *t <= to)
+        .map(|e| e.0)
+        .collect();
+    signal::rate(&maxima).unwrap_or(f64::NAN)
 }
 
 /// Mean angle of attack at R2 where the mean theta_A crosses `mid`, interpolated between

@@ -173,6 +173,11 @@ pub fn run(opts: &CompareOptions) -> Result<(Comparison, Vec<RunOutput>), Error>
         .iter()
         .map(|r| Trajectory::of_samples(&r.run.samples))
         .collect();
+    let beats: Vec<Option<Vec<(f64, f64)>>> = results
+        .iter()
+        .zip(&models)
+        .map(|(r, m)| validate::held_beats(m, &r.run))
+        .collect();
     let names: Vec<String> = results.iter().map(|r| r.metrics.scene.clone()).collect();
     let configs: Vec<_> = models.iter().map(|m| m.abdomen.config).collect();
     let colours = plot::colours(&configs);
@@ -183,6 +188,7 @@ pub fn run(opts: &CompareOptions) -> Result<(Comparison, Vec<RunOutput>), Error>
             flight: f,
             colour: colours[i],
             dashed: false,
+            beats: beats[i].as_deref(),
         });
         if let Some(t) = trials.get(i) {
             drawn.push(Flight {
@@ -190,6 +196,7 @@ pub fn run(opts: &CompareOptions) -> Result<(Comparison, Vec<RunOutput>), Error>
                 flight: &t.flight,
                 colour: colours[i],
                 dashed: true,
+                beats: None,
             });
         }
     }

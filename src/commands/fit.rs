@@ -194,10 +194,11 @@ struct Target {
 }
 
 /// A candidate's flight for one trial: its track and its metrics (with the pitch held, the
-/// strokes' flapping frequencies: [`metrics::flight_metrics`]).
+/// strokes' flapping frequencies: [`metrics::flight_metrics`], and their curve).
 struct Flown {
     flight: Trajectory,
     metrics: FlightMetrics,
+    beats: Option<Vec<(f64, f64)>>,
 }
 
 impl Target {
@@ -328,6 +329,7 @@ impl Scorer<'_> {
         Ok(Flown {
             flight: Trajectory::of_samples(&run.samples),
             metrics: metrics::flight_metrics(&model, &run),
+            beats: validate::held_beats(&model, &run),
         })
     }
 
@@ -1055,7 +1057,7 @@ fn write_outputs(
     let best_x: Vec<f64> = report.fit.estimates.iter().map(|e| e.value).collect();
     for t in targets.iter().chain(holdout) {
         // One fitted flight per point averaged over, each named by its point.
-        let flown: Vec<(String, Trajectory)> = scorer
+        let flown: Vec<(String, Flown)> = scorer
             .points
             .iter()
             .filter_map(|point| {
@@ -1065,7 +1067,7 @@ fn write_outputs(
                 } else {
                     format!("fitted, {}", point.join(", "))
                 };
-                Some((name, f.flight))
+                Some((name, f))
             })
             .collect();
         if flown.is_empty() {
@@ -1078,13 +1080,14 @@ fn write_outputs(
             .enumerate()
             .map(|(i, (name, sim))| Flight {
                 name,
-                flight: sim,
+                flight: &sim.flight,
                 colour: if i == 0 {
                     t.colour
                 } else {
                     (2 + i) % plot::PALETTE.len()
                 },
                 dashed: false,
+                beats: sim.beats.as_deref(),
             })
             .collect();
         flights.push(Flight {
@@ -1092,6 +1095,7 @@ fn write_outputs(
             flight: &t.measured,
             colour: t.colour,
             dashed: true,
+            beats: None,
         });
         files.extend(plot::write_flight_plots(
             dir,

@@ -329,11 +329,15 @@ impl Curve {
         trial: &Trajectory,
         curve: fn(&Trajectory, f64, f64) -> Vec<(f64, f64)>,
     ) -> Self {
-        let (a, b) = (
-            curve(sim, CURVE_WINDOW_S, CURVE_STEP_S),
-            curve(trial, CURVE_WINDOW_S, CURVE_STEP_S),
-        );
-        let points: Vec<(f64, f64, f64)> = a.iter().zip(&b).map(|(a, b)| (b.0, a.1, b.1)).collect();
+        Curve::between(
+            &curve(sim, CURVE_WINDOW_S, CURVE_STEP_S),
+            &curve(trial, CURVE_WINDOW_S, CURVE_STEP_S),
+        )
+    }
+
+    /// The simulation's curve `a` against the trial's `b`, window by window.
+    fn between(a: &[(f64, f64)], b: &[(f64, f64)]) -> Self {
+        let points: Vec<(f64, f64, f64)> = a.iter().zip(b).map(|(a, b)| (b.0, a.1, b.1)).collect();
         let dev: Vec<f64> = points
             .iter()
             .map(|p| 100.0 * (p.1 - p.2) / p.2)
@@ -405,10 +409,12 @@ pub fn run(opts: &ValidateOptions) -> Result<Validation, Error> {
         },
     )?;
     let sim = Trajectory::of_samples(&result.run.samples);
+    let beats = held_beats(&model, &result.run);
     let mut report = compare(
         &model.name,
         &sim,
         &metrics::flight_metrics(&model, &result.run),
+        beats.as_deref(),
         &trial,
         &measured,
         result.metrics.flight_end.clone(),
@@ -429,7 +435,17 @@ pub fn run(opts: &ValidateOptions) -> Result<Validation, Error> {
             .map(|n| n.to_string_lossy().into_owned()),
     );
     let colour = plot::colour_of(model.abdomen.config);
-    write_outputs(&opts.out, report, &sim, &measured, colour)
+    write_outputs(&opts.out, report, &sim, beats.as_deref(), &measured, colour)
+}
+
+/// A held flight's flapping-frequency curve, counted on its strokes: its body barely rocks,
+/// so its pitch band is the servo's residual. None for a free flight.
+pub fn held_beats(model: &Model, run: &Run) -> Option<Vec<(f64, f64)>> {
+    model
+        .flight
+        .pitch_hold
+        .is_some()
+        .then(|| metrics::stroke_frequency_curve(run, CURVE_WINDOW_S, CURVE_STEP_S))
 }
 
 /// The keys that each trial's own scene changes set (its let-go, and in `brb fit` its
@@ -607,11 +623,13 @@ fn robot_mass(model: &Model) -> Result<f64, Error> {
     Ok(probe::mass(&world))
 }
 
-/// The comparison of a simulated flight with a trial.
+/// The comparison of a simulated flight with a trial; `sim_beats`, the simulation's
+/// flapping-frequency curve where its pitch band cannot give it (a held flight's strokes').
 pub fn compare(
     scene: &str,
     sim: &Trajectory,
     sim_metrics: &FlightMetrics,
+    sim_beats: Option<&[(f64, f64)]>,
     trial: &Trial,
     measured: &Trajectory,
     sim_end: Option<String>,
@@ -629,7 +647,13 @@ pub fn compare(
         throw_s: 0.0,
         sim_end,
         rows,
-        flap_frequency_curve: Curve::of(sim, measured, Trajectory::flap_frequency_curve),
+        flap_frequency_curve: match sim_beats {
+            Some(beats) => Curve::between(
+                beats,
+                &measured.flap_frequency_curve(CURVE_WINDOW_S, CURVE_STEP_S),
+            ),
+            None => Curve::of(sim, measured, Trajectory::flap_frequency_curve),
+        },
         pitch_osc_curve: Curve::of(sim, measured, Trajectory::pitch_osc_curve),
         loads: Vec::new(),
         hold: None,
@@ -641,6 +665,7 @@ fn write_outputs(
     dir: &Path,
     mut v: Validation,
     sim: &Trajectory,
+    sim_beats: Option<&[(f64, f64)]>,
     measured: &Trajectory,
     colour: usize,
 ) -> Result<Validation, Error> {
@@ -651,12 +676,14 @@ fn write_outputs(
             flight: sim,
             colour,
             dashed: false,
+            beats: sim_beats,
         },
         Flight {
             name: "trial",
             flight: measured,
             colour,
             dashed: true,
+            beats: None,
         },
     ];
     let mut files = plot::write_flight_plots(dir, &prefix, &flights)?;

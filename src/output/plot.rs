@@ -450,6 +450,9 @@ pub struct Flight<'a> {
     pub flight: &'a Trajectory,
     pub colour: usize,
     pub dashed: bool,
+    /// The flapping-frequency curve where the pitch band cannot give it (a flight held to a
+    /// trial's pitch: [`crate::analysis::metrics::stroke_frequency_curve`]).
+    pub beats: Option<&'a [(f64, f64)]>,
 }
 
 impl Flight<'_> {
@@ -563,6 +566,12 @@ pub fn write_flight_plots(
             Trajectory::pitch_osc_curve,
         ),
     ] {
+        let held = name == "flap-frequency" && flights.iter().any(|f| f.beats.is_some());
+        let title = if held {
+            format!("{title}; held flights: their strokes")
+        } else {
+            title.to_string()
+        };
         let chart = flights.iter().fold(
             Chart::new(
                 format!("{title}, {CURVE_WINDOW_S} s windows every {CURVE_STEP_S} s"),
@@ -570,7 +579,10 @@ pub fn write_flight_plots(
                 unit,
             ),
             |c, f| {
-                let points = curve(f.flight, CURVE_WINDOW_S, CURVE_STEP_S);
+                let points = match f.beats {
+                    Some(beats) if name == "flap-frequency" => beats.to_vec(),
+                    _ => curve(f.flight, CURVE_WINDOW_S, CURVE_STEP_S),
+                };
                 c.with(f.series(Series::new(f.name, points)))
             },
         );
