@@ -165,12 +165,7 @@ fn the_release_ensemble_pairs_each_release() {
     let json: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
     let e = &json["ensemble"];
     assert_eq!(e["points"], 4);
-    let scenes: Vec<String> = json["scenes"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|s| s.as_str().unwrap().to_string())
-        .collect();
+    let scenes = common::strings(&json["scenes"]);
 
     let mut reader = csv::Reader::from_path(out.join("ensemble.csv")).unwrap();
     let header = reader.headers().unwrap().clone();

@@ -8,6 +8,30 @@
 
 mod common;
 
+/// `brb ARGS --json --no-record` into a fresh folder (removed after): its JSON.
+fn brb_json(tag: &str, args: &[&str]) -> serde_json::Value {
+    let out = common::temp_dir(tag);
+    let o = common::brb(args.iter().copied().chain([
+        "--json",
+        "--no-record",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let _ = std::fs::remove_dir_all(&out);
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+/// The row of a comparison's or a validation's JSON named `metric`.
+fn row<'a>(json: &'a serde_json::Value, metric: &str) -> &'a serde_json::Value {
+    json["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["metric"] == metric)
+        .unwrap_or_else(|| panic!("no row {metric}"))
+}
+
 /// The three flight scenes, each held to its own trial's pitch, at the bench pair's band
 /// loss of `scenes/regime-loads.toml` (the loss the flight scenes' free-flight fit replaces):
 /// each metric row of the comparison's JSON by name, its values in the order
@@ -15,33 +39,22 @@ mod common;
 fn held_flights() -> impl Fn(&str) -> Vec<f64> {
     let loss = common::model("scenes/regime-loads.toml", &[]).band.damping;
     let set = format!("band.damping_mnm_s_per_rad={}", loss * 1e3);
-    let out = common::temp_dir("trials-held");
-    let o = common::brb([
-        "compare",
-        "scenes/flight-none.toml",
-        "scenes/flight-fixed.toml",
-        "scenes/flight-undulating.toml",
-        "--mocap",
-        "assets/mocap",
-        "--hold-pitch",
-        "--set",
-        &set,
-        "--json",
-        "--no-record",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", common::stderr(&o));
-    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    let _ = std::fs::remove_dir_all(&out);
-    let scenes: Vec<String> = json["scenes"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|s| s.as_str().unwrap().to_owned())
-        .collect();
+    let json = brb_json(
+        "trials-held",
+        &[
+            "compare",
+            "scenes/flight-none.toml",
+            "scenes/flight-fixed.toml",
+            "scenes/flight-undulating.toml",
+            "--mocap",
+            "assets/mocap",
+            "--hold-pitch",
+            "--set",
+            &set,
+        ],
+    );
     assert_eq!(
-        scenes,
+        common::strings(&json["scenes"]),
         [
             "flight-none",
             "trial none",
@@ -52,12 +65,7 @@ fn held_flights() -> impl Fn(&str) -> Vec<f64> {
         ]
     );
     move |metric: &str| {
-        json["rows"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|r| r["metric"] == metric)
-            .unwrap_or_else(|| panic!("no row {metric}"))["values"]
+        row(&json, metric)["values"]
             .as_array()
             .unwrap()
             .iter()
@@ -150,31 +158,17 @@ fn held_to_the_trials_attitude_the_loads_fly_the_abdomen_trials() {
 /// (5 % either side: a 0.5 s window holds three or four strokes), and the band runs down.
 #[test]
 fn a_held_flights_beat_curve_is_its_strokes() {
-    let out = common::temp_dir("trials-held-curve");
-    let o = common::brb([
-        "validate",
-        "scenes/flight-fixed.toml",
-        "--mocap",
-        "assets/mocap/fixed.csv",
-        "--hold-pitch",
-        "--json",
-        "--no-record",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", common::stderr(&o));
-    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    let _ = std::fs::remove_dir_all(&out);
-    let sim = |metric: &str| {
-        json["rows"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|r| r["metric"] == metric)
-            .unwrap()["sim"]
-            .as_f64()
-            .unwrap()
-    };
+    let json = brb_json(
+        "trials-held-curve",
+        &[
+            "validate",
+            "scenes/flight-fixed.toml",
+            "--mocap",
+            "assets/mocap/fixed.csv",
+            "--hold-pitch",
+        ],
+    );
+    let sim = |metric: &str| row(&json, metric)["sim"].as_f64().unwrap();
     let (early, late) = (
         sim("flap_frequency_early_hz"),
         sim("flap_frequency_late_hz"),

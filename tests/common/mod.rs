@@ -101,3 +101,12 @@ pub fn without_wall_clock(mut v: serde_json::Value) -> serde_json::Value {
     }
     v
 }
+
+/// A JSON array of strings, as strings.
+pub fn strings(v: &serde_json::Value) -> Vec<String> {
+    v.as_array()
+        .expect("an array")
+        .iter()
+        .map(|s| s.as_str().expect("a string").to_owned())
+        .collect()
+}
