@@ -301,17 +301,7 @@ fn compare_sets_each_trial_beside_its_scene() {
         .iter()
         .map(|s| s.as_str().unwrap())
         .collect();
-    assert_eq!(
-        names,
-        [
-            "flight-none",
-            "trial none",
-            "flight-fixed",
-            "trial fixed",
-            "flight-undulating",
-            "trial undulating"
-        ]
-    );
+    assert_eq!(names, common::FLIGHTS_AND_TRIALS);
     let row = |metric: &str| -> Vec<serde_json::Value> {
         json["rows"]
             .as_array()

@@ -53,17 +53,7 @@ fn held_flights() -> impl Fn(&str) -> Vec<f64> {
             &set,
         ],
     );
-    assert_eq!(
-        common::strings(&json["scenes"]),
-        [
-            "flight-none",
-            "trial none",
-            "flight-fixed",
-            "trial fixed",
-            "flight-undulating",
-            "trial undulating"
-        ]
-    );
+    assert_eq!(common::strings(&json["scenes"]), common::FLIGHTS_AND_TRIALS);
     move |metric: &str| {
         row(&json, metric)["values"]
             .as_array()

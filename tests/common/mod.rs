@@ -7,6 +7,17 @@ use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// The columns of `brb compare scenes/flight-*.toml --mocap assets/mocap`: each flight scene,
+/// then its trial.
+pub const FLIGHTS_AND_TRIALS: [&str; 6] = [
+    "flight-none",
+    "trial none",
+    "flight-fixed",
+    "trial fixed",
+    "flight-undulating",
+    "trial undulating",
+];
+
 /// Loads and compiles a scene with overrides; panics with the scene error (a test bug).
 pub fn model(scene: &str, sets: &[&str]) -> Model {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
