@@ -2,9 +2,9 @@
 //!
 //! Held to each trial's attitude (`brb compare --mocap --hold-pitch`, a captive-trajectory
 //! rig), with the band losing in flight what it loses on the bench, the loads fly the two
-//! abdomen trials' paths: the claim of README's status and docs/validation.md ("At the
-//! trials' attitude"). Their free flights do not (the pitch is what is missing), and no test
-//! pretends otherwise.
+//! abdomen trials' paths: the claim of docs/status.md and docs/validation.md ("At the
+//! trials' attitude"). Their free flights do not, nor do the held ones at the trials' own
+//! beat, and no test pretends otherwise.
 
 mod common;
 
