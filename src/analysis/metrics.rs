@@ -267,8 +267,7 @@ pub fn bench(model: &Model, run: &Run, window: f64, wall_s: f64) -> Metrics {
     m
 }
 
-/// The flight metrics of a simulated flight.
-/// A flight's metrics ([`Trajectory::metrics`]). Held to a trial's pitch (`brb validate
+/// A simulated flight's metrics ([`Trajectory::metrics`]). Held to a trial's pitch (`brb validate
 /// --hold-pitch`) the body barely rocks and the pitch band's beats are the servo's residual,
 /// so a held flight's flapping frequencies are its strokes' ([`stroke_frequencies`]).
 pub fn flight_metrics(model: &Model, run: &Run) -> FlightMetrics {
