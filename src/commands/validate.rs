@@ -410,10 +410,15 @@ pub fn run(opts: &ValidateOptions) -> Result<Validation, Error> {
     )?;
     let sim = Trajectory::of_samples(&result.run.samples);
     let beats = held_beats(&model, &result.run);
+    let sim_metrics = result
+        .metrics
+        .flight
+        .as_ref()
+        .expect("the run of a scene that flies has flight metrics");
     let mut report = compare(
         &model.name,
         &sim,
-        &metrics::flight_metrics(&model, &result.run),
+        sim_metrics,
         beats.as_deref(),
         &trial,
         &measured,
