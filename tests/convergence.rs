@@ -151,3 +151,36 @@ fn the_held_acceleration_carries_the_step_through_a_windy_dead_centre() {
     let _ = std::fs::remove_dir_all(&out);
     assert!(o.status.success(), "{}", common::stderr(&o));
 }
+
+/// The turning loads' flight (`scenes/turning-loads/`) at the flight scenes' step (2.5e-4 s,
+/// the crank's 0.5 deg) against a tenth of it, from the scene's own release: the airborne time
+/// within 1 % and the strokes' late beat within 0.5 %. The part of the turning loads linear in
+/// the feathering rate is the feathering hinge's damping, which rapier integrates implicitly;
+/// as explicit loads the airborne time was 2.2 % off (docs/accuracy.md).
+#[test]
+fn the_turning_loads_flight_converges_at_the_flight_scenes_step() {
+    use brb::analysis::metrics::{flight_metrics, stroke_frequencies};
+    let at = |dt: &str| {
+        let m = model(
+            "scenes/turning-loads/flight-undulating.toml",
+            &[
+                &format!("sim.dt_s={dt}"),
+                "sim.step_rule=crank_turn",
+                "sim.max_crank_step_deg=0.5",
+            ],
+        );
+        let r = run(&m);
+        (flight_metrics(&m, &r).airborne_s, stroke_frequencies(&r)[1])
+    };
+    let (coarse, fine) = (at("2.5e-4"), at("2.5e-5"));
+    let rel = |a: f64, b: f64| (a - b) / b;
+    println!("airborne {coarse:?} against {fine:?}");
+    assert!(
+        rel(coarse.0, fine.0).abs() < 0.01,
+        "airborne {coarse:?} vs {fine:?}"
+    );
+    assert!(
+        rel(coarse.1, fine.1).abs() < 0.005,
+        "late beat {coarse:?} vs {fine:?}"
+    );
+}

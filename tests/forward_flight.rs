@@ -748,3 +748,140 @@ fn turning_loads_on_the_bench_resist_the_feathering_and_balance() {
     let stroke = largest(&own.0, |s| (s.theta_a[0] - s.theta_a[1]).abs());
     assert!(stroke < 1e-4, "the wings part by {stroke} rad");
 }
+
+/// The turning loads' damping about the spar (the strip's leading edge) is their moment about
+/// it per unit rate of turning about the span. Edge-on, the circulation's (pi/2) rho U c^2 dr
+/// at the quarter chord, the apparent mass's (pi/4) rho U c^2 dr at mid-chord and the couple
+/// make (5 pi / 16) rho U c^3 dr; in any air and at any rate the loads' moment about the spar
+/// is minus that damping times the rate.
+#[test]
+fn turning_damping_is_the_turning_loads_moment_per_unit_rate() {
+    use brb::sim::aero::{turning_damping, turning_loads};
+    use std::f64::consts::PI;
+    let f = StripFrame {
+        span: Vector::Y,
+        chord: Vector::X,
+        normal: Vector::Z,
+    };
+    let (c, dr, u) = (0.08, 0.01, 3.0);
+    let spar = Vector::new(0.3, 0.1, -0.2);
+    let quarter = spar + f.chord * (0.25 * c);
+    let edge_on = turning_damping(Vector::X * u, &f, quarter, spar, c, dr, RHO);
+    let hand = 5.0 * PI / 16.0 * RHO * u * c.powi(3) * dr;
+    assert!(
+        (edge_on - hand).abs() <= 1e-12 * hand,
+        "{edge_on} vs {hand}"
+    );
+    for air in [
+        Vector::new(0.6 * u, 5.0, 0.8 * u),
+        Vector::new(-u, 0.3, 1.0),
+        Vector::new(2.0, -1.0, -2.5),
+    ] {
+        let d = turning_damping(air, &f, quarter, spar, c, dr, RHO);
+        assert!(d != 0.0, "{air}");
+        for rate in [-40.0, 7.5] {
+            let t = turning_loads(air, f.span * rate, &f, c, dr, RHO);
+            let moment = ((quarter - spar).cross(t.force) + t.couple).dot(f.span);
+            assert!(
+                (moment + d * rate).abs() <= 1e-12 * (d * rate).abs(),
+                "{air}, {rate} rad/s: {moment} vs {}",
+                -d * rate
+            );
+        }
+    }
+}
+
+/// The stage hands the part of each wing's turning loads linear in its feathering rate to
+/// rapier as the feathering hinge's damping, which rapier integrates implicitly, and takes it
+/// out of the explicit loads: the damping is the sum of the wing's free strips'
+/// `turning_damping`, the hinge's damping in the multibody is that value (zero without the
+/// turning loads), and the wing base, which the air does not load, carries the torque
+/// -c (feathering rate) about the spar (the wing carries it back on top of its strips' loads,
+/// which `the_stage_carries_each_strips_turning_loads` checks). The alternative's flight, with
+/// the membrane's give, in a wind, the whole robot turning and each wing feathering.
+#[test]
+fn the_stage_damps_each_wings_feathering_implicitly() {
+    use brb::sim::aero::{chord_point, turning_damping, wing_frame};
+    let (omega, x0) = (Vector::new(2.0, -30.0, 5.0), Vector::new(0.01, 0.0, 0.02));
+    let scene = |on: bool| {
+        model(
+            "scenes/turning-loads/flight-undulating.toml",
+            &[
+                &format!("aero.rotational_loads={on}"),
+                "aero.wind_m_s=[-3.0, 0.4, -0.5]",
+                "flight.throw_s=0",
+            ],
+        )
+    };
+    let turned = |m| {
+        let mut sim = brb::sim::Simulation::new(m).unwrap();
+        let feathering: Vec<_> = sim.world.sides.iter().map(|s| s.wing).collect();
+        for h in sim.world.bodies.clone() {
+            let rb = &mut sim.world.physics.bodies[h];
+            rb.reset_forces(false);
+            rb.reset_torques(false);
+            let v = omega.cross(rb.center_of_mass() - x0);
+            let own = match feathering.iter().position(|w| *w == h) {
+                Some(i) => *rb.rotation() * Vector::new(0.0, 25.0 - 10.0 * i as f64, 0.0),
+                None => Vector::ZERO,
+            };
+            rb.set_linvel(v, false);
+            rb.set_angvel(omega + own, false);
+        }
+        sim.aero.apply(m, &mut sim.world, 0.0);
+        sim
+    };
+    let (m, m_off) = (scene(true), scene(false));
+    let (mut on, mut off) = (turned(&m), turned(&m_off));
+    assert_eq!(off.aero.feathering_damping, [0.0; 2]);
+    for i in 0..2 {
+        let side = on.world.sides[i];
+        let bodies = on.world.bodies();
+        let wing = &bodies[side.wing];
+        let frame = wing_frame(&m.wing, side.sign, wing.rotation());
+        let mut want = 0.0;
+        for (s, f) in m.aero.strips.iter().zip(&on.aero.strips[i]) {
+            if s.tied {
+                continue;
+            }
+            want += turning_damping(
+                m.aero.wind - wing.velocity_at_point(f.quarter),
+                &frame.turned(f.twist, f.downstream),
+                f.quarter,
+                chord_point(wing.translation(), &frame, s, 0.0),
+                s.chord,
+                s.dr,
+                m.aero.rho,
+            );
+        }
+        let got = on.aero.feathering_damping[i];
+        assert!(
+            want > 0.0 && (got - want).abs() <= 1e-12 * want,
+            "{got} vs {want}"
+        );
+        let (axis, rate) = on.world.feathering(&m, i);
+        assert!(rate.abs() > 1.0, "the wing feathers at {rate} rad/s");
+        let pair = axis * (-got * rate);
+        let extra = bodies[side.wing_base].user_torque();
+        assert!(
+            (extra - pair).length() <= 1e-12 * pair.length(),
+            "{extra} vs {pair}"
+        );
+        let damping_of = |w: &mut brb::world::World| {
+            let link = *w
+                .physics
+                .multibody_joints
+                .rigid_body_link(side.wing)
+                .unwrap();
+            let mb = w
+                .physics
+                .multibody_joints
+                .get_multibody_mut(link.multibody)
+                .unwrap();
+            let dof = mb.link(link.id).unwrap().assembly_id();
+            mb.damping()[dof]
+        };
+        assert_eq!(damping_of(&mut on.world), got);
+        assert_eq!(damping_of(&mut off.world), 0.0);
+    }
+}

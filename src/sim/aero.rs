@@ -20,7 +20,9 @@
 //!   foam twists about its spar until its stiffness holds the air's moment ([`give`]), and
 //!   the strip meets the air at the twisted angle. With `aero.rotational_loads` a strip
 //!   turning about its span (feathering, the body's pitch) also sheds circulation and carries
-//!   its apparent mass round ([`turning_loads`]).
+//!   its apparent mass round ([`turning_loads`]); the part of those loads linear in a wing's
+//!   feathering rate becomes that hinge's damping, which rapier integrates implicitly
+//!   ([`turning_damping`]).
 //! - `quadratic`: the lumped drag moment `-c theta_A'|theta_A'|` on each flapping hinge, for
 //!   testing the mechanism on its own.
 //!
@@ -263,6 +265,24 @@ pub fn turning_loads(
     }
 }
 
+/// How strongly a strip's [`turning_loads`] resist its turning about its span through `spar`
+/// (its leading edge, on the feathering hinge's axis): minus their moment about that axis per
+/// unit rate of turning about it, N m s/rad, for air `air` at its quarter chord `quarter`.
+/// The loads are linear in the rate, so their value at unit rate is it; edge-on,
+/// (5 pi / 16) rho U c^3 dr.
+pub fn turning_damping(
+    air: Vector,
+    f: &StripFrame,
+    quarter: Vector,
+    spar: Vector,
+    c: f64,
+    dr: f64,
+    rho: f64,
+) -> f64 {
+    let unit = turning_loads(air, f.span, f, c, dr, rho);
+    -((quarter - spar).cross(unit.force) + unit.couple).dot(f.span)
+}
+
 /// The share of a strip's squared air speed that the wing's own motion relative to the
 /// fuselage (flapping and feathering) makes, in [0, 1]: `flap` is that part of the air, `free`
 /// the rest (the wind and the body's motion), both across the span. 1 without a free stream,
@@ -433,6 +453,10 @@ pub struct Stage {
     /// The explicit added mass's total force, world frame (zero without
     /// `aero.added_mass_translation`).
     pub added_mass_force: Vector,
+    /// Per wing, the part of its strips' turning loads linear in its feathering rate, N m s/rad
+    /// (zero without `aero.rotational_loads`): the feathering hinge's damping, integrated
+    /// implicitly by rapier, the explicit loads less that damping at the step's start.
+    pub feathering_damping: [f64; 2],
     /// The velocities of the left wing, the right wing and the fuselage at the last `apply`,
     /// and its time: the accelerations of the explicit added mass.
     previous: Option<(f64, [(Vector, Vector); 3])>,
@@ -491,6 +515,7 @@ impl Stage {
             wrenches: Wrenches::default(),
             body_force: Vector::ZERO,
             added_mass_force: Vector::ZERO,
+            feathering_damping: [0.0; 2],
             previous: None,
         }
     }
@@ -680,6 +705,8 @@ impl Stage {
         let fixed_alpha = (a.aoa == AoaMode::Paper).then_some(a.paper_aoa);
         let frame = world.frame();
         let loaded = loaded_bodies(world);
+        let split = a.rotational_loads && m.wing.feathering;
+        let feathering = [0, 1].map(|i| world.feathering(m, i));
         let bodies = &mut world.physics.bodies;
         let fus = &bodies[world.fuselage];
         // Per loaded body (left wing, right wing, fuselage): the force and its moment about
@@ -693,6 +720,7 @@ impl Stage {
             let mut loads = WingLoads::default();
             // The strips' turning forces, which neither drag nor lift holds.
             let mut turning = Vector::ZERO;
+            let mut damping = 0.0;
             for (strip, out) in a.strips.iter().zip(self.strips[i].iter_mut()) {
                 let (body, f_frame, o) = if strip.tied {
                     (fus, &tie, tie_origin)
@@ -738,6 +766,17 @@ impl Stage {
                     }
                     None => load(f_frame),
                 };
+                if split && !strip.tied {
+                    damping += turning_damping(
+                        a.wind - body.velocity_at_point(f.quarter),
+                        &f_frame.turned(f.twist, f.downstream),
+                        f.quarter,
+                        chord_point(o, f_frame, strip, 0.0),
+                        strip.chord,
+                        strip.dr,
+                        a.rho,
+                    );
+                }
                 let force = f.force();
                 loads.drag += f.drag;
                 loads.lift += f.lift;
@@ -769,6 +808,7 @@ impl Stage {
                     strip_force(air, &wing, 0.0, a.rho, &revolving, None).alpha
                 }
             };
+            self.feathering_damping[i] = damping.max(0.0);
             loads.force = loads.drag + loads.lift + turning;
             // The flapping hinge A lies on the body x axis through the spar root; the tied
             // strips' load does not reach it.
@@ -792,6 +832,22 @@ impl Stage {
                     bodies[handle].add_force_at_point(f.turning.force, f.quarter, true);
                     bodies[handle].add_torque(f.turning.couple, true);
                 }
+            }
+        }
+        if split {
+            // As explicit loads the turning loads' damping of the feathering carried a large
+            // step error (docs/accuracy.md): the part linear in the feathering rate becomes the
+            // hinge's damping, which rapier integrates implicitly, and a torque pair at the
+            // step's starting rate takes it out of the explicit loads, so that the two agree as
+            // the step shrinks.
+            for (i, side) in world.sides.iter().enumerate() {
+                let (axis, rate) = feathering[i];
+                let tau = axis * (self.feathering_damping[i] * rate);
+                bodies[side.wing].add_torque(tau, true);
+                bodies[side.wing_base].add_torque(-tau, true);
+            }
+            for i in 0..2 {
+                world.set_feathering_damping(m, i, self.feathering_damping[i]);
             }
         }
     }

@@ -89,10 +89,7 @@ impl World {
         // integrates implicitly: at a dead centre only the crank, the band's share and the rod
         // move (1.4e-8 kg m^2), against the loss a 64 us time constant, about one step; as an
         // explicit torque it would need steps well below that.
-        let link = *physics.multibody_joints.rigid_body_link(crank)?;
-        let mb = physics.multibody_joints.get_multibody_mut(link.multibody)?;
-        let dof = mb.link(link.id)?.assembly_id();
-        mb.damping_mut()[dof] = model.band.damping;
+        set_joint_damping(&mut physics, crank, model.band.damping)?;
         // Rapier folds the additional mass properties in at the first step; the probes and
         // the release need them from the start.
         for h in &bodies {
@@ -165,6 +162,23 @@ impl World {
         self.relative_rate(self.crank, Vector::X)
     }
 
+    /// Side `i`'s feathering hinge: its axis (the spar, world frame) and the wing's rate about
+    /// it relative to the wing base, rad/s.
+    pub fn feathering(&self, model: &Model, i: usize) -> (Vector, f64) {
+        let (b, side) = (&self.physics.bodies, &self.sides[i]);
+        let axis = *b[side.wing].rotation() * wing::spar_dir(&model.wing, side.sign);
+        let rate = (b[side.wing].angvel() - b[side.wing_base].angvel()).dot(axis);
+        (axis, rate)
+    }
+
+    /// Sets the damping of side `i`'s feathering hinge, N m s/rad (no-op for a welded wing),
+    /// which rapier integrates implicitly.
+    pub fn set_feathering_damping(&mut self, model: &Model, i: usize, c: f64) {
+        if model.wing.feathering {
+            set_joint_damping(&mut self.physics, self.sides[i].wing, c);
+        }
+    }
+
     pub fn bodies(&self) -> &RigidBodySet {
         &self.physics.bodies
     }
@@ -213,4 +227,14 @@ impl World {
         }
         format!("hinge {}", h.name)
     }
+}
+
+/// Sets the damping of the one degree of freedom of the tree joint that carries `body`,
+/// N m s/rad, which rapier's multibody integrates implicitly.
+fn set_joint_damping(physics: &mut PhysicsWorld, body: RigidBodyHandle, c: f64) -> Option<()> {
+    let link = *physics.multibody_joints.rigid_body_link(body)?;
+    let mb = physics.multibody_joints.get_multibody_mut(link.multibody)?;
+    let dof = mb.link(link.id)?.assembly_id();
+    mb.damping_mut()[dof] = c;
+    Some(())
 }
