@@ -595,6 +595,36 @@ fn turning_loads_are_thin_aerofoil_theorys() {
     }
 }
 
+/// `scene` in a wind, the turning loads on or off, with `sets`.
+fn turning_scene(scene: &str, on: bool, sets: &[&str]) -> brb::model::Model {
+    let on = format!("aero.rotational_loads={on}");
+    let mut all = vec![on.as_str(), "aero.wind_m_s=[-3.0, 0.4, -0.5]"];
+    all.extend_from_slice(sets);
+    model(scene, &all)
+}
+
+/// The robot of `m` at its start, every body's loads cleared, the whole robot turning and each
+/// wing feathering at its own rate on top, and the air stage applied once.
+fn turned(m: &brb::model::Model) -> brb::sim::Simulation<'_> {
+    let (omega, x0) = (Vector::new(2.0, -30.0, 5.0), Vector::new(0.01, 0.0, 0.02));
+    let mut sim = brb::sim::Simulation::new(m).unwrap();
+    let feathering: Vec<_> = sim.world.sides.iter().map(|s| s.wing).collect();
+    for h in sim.world.bodies.clone() {
+        let rb = &mut sim.world.physics.bodies[h];
+        rb.reset_forces(false);
+        rb.reset_torques(false);
+        let v = omega.cross(rb.center_of_mass() - x0);
+        let own = match feathering.iter().position(|w| *w == h) {
+            Some(i) => *rb.rotation() * Vector::new(0.0, 25.0 - 10.0 * i as f64, 0.0),
+            None => Vector::ZERO,
+        };
+        rb.set_linvel(v, false);
+        rb.set_angvel(omega + own, false);
+    }
+    sim.aero.apply(m, &mut sim.world, 0.0);
+    sim
+}
+
 /// The stage puts each strip's turning loads on the body that carries it, the force at its
 /// quarter chord. The paper's free flight (a rigid membrane) in a wind, the whole robot
 /// turning and each wing feathering at its own rate on top: every strip, free or tied,
@@ -604,33 +634,7 @@ fn turning_loads_are_thin_aerofoil_theorys() {
 #[test]
 fn the_stage_carries_each_strips_turning_loads() {
     use brb::sim::aero::{turning_loads, wing_frame};
-    let (omega, x0) = (Vector::new(2.0, -30.0, 5.0), Vector::new(0.01, 0.0, 0.02));
-    let scene = |on: bool| {
-        model(
-            "scenes/free-flight.toml",
-            &[
-                &format!("aero.rotational_loads={on}"),
-                "aero.wind_m_s=[-3.0, 0.4, -0.5]",
-            ],
-        )
-    };
-    let turned = |m| {
-        let mut sim = brb::sim::Simulation::new(m).unwrap();
-        // The wings feather on top of the whole robot's turning: each body its own rate.
-        let feathering: Vec<_> = sim.world.sides.iter().map(|s| s.wing).collect();
-        for h in sim.world.bodies.clone() {
-            let rb = &mut sim.world.physics.bodies[h];
-            let v = omega.cross(rb.center_of_mass() - x0);
-            let own = match feathering.iter().position(|w| *w == h) {
-                Some(i) => *rb.rotation() * Vector::new(0.0, 25.0 - 10.0 * i as f64, 0.0),
-                None => Vector::ZERO,
-            };
-            rb.set_linvel(v, false);
-            rb.set_angvel(omega + own, false);
-        }
-        sim.aero.apply(m, &mut sim.world, 0.0);
-        sim
-    };
+    let scene = |on| turning_scene("scenes/free-flight.toml", on, &[]);
     let (m, m_off) = (scene(true), scene(false));
     let (on, off) = (turned(&m), turned(&m_off));
     let bodies = on.world.bodies();
@@ -802,34 +806,12 @@ fn turning_damping_is_the_turning_loads_moment_per_unit_rate() {
 #[test]
 fn the_stage_damps_each_wings_feathering_implicitly() {
     use brb::sim::aero::{chord_point, turning_damping, wing_frame};
-    let (omega, x0) = (Vector::new(2.0, -30.0, 5.0), Vector::new(0.01, 0.0, 0.02));
-    let scene = |on: bool| {
-        model(
+    let scene = |on| {
+        turning_scene(
             "scenes/turning-loads/flight-undulating.toml",
-            &[
-                &format!("aero.rotational_loads={on}"),
-                "aero.wind_m_s=[-3.0, 0.4, -0.5]",
-                "flight.throw_s=0",
-            ],
+            on,
+            &["flight.throw_s=0"],
         )
-    };
-    let turned = |m| {
-        let mut sim = brb::sim::Simulation::new(m).unwrap();
-        let feathering: Vec<_> = sim.world.sides.iter().map(|s| s.wing).collect();
-        for h in sim.world.bodies.clone() {
-            let rb = &mut sim.world.physics.bodies[h];
-            rb.reset_forces(false);
-            rb.reset_torques(false);
-            let v = omega.cross(rb.center_of_mass() - x0);
-            let own = match feathering.iter().position(|w| *w == h) {
-                Some(i) => *rb.rotation() * Vector::new(0.0, 25.0 - 10.0 * i as f64, 0.0),
-                None => Vector::ZERO,
-            };
-            rb.set_linvel(v, false);
-            rb.set_angvel(omega + own, false);
-        }
-        sim.aero.apply(m, &mut sim.world, 0.0);
-        sim
     };
     let (m, m_off) = (scene(true), scene(false));
     let (mut on, mut off) = (turned(&m), turned(&m_off));
