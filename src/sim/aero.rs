@@ -453,9 +453,10 @@ pub struct Stage {
     /// The explicit added mass's total force, world frame (zero without
     /// `aero.added_mass_translation`).
     pub added_mass_force: Vector,
-    /// Per wing, the part of its strips' turning loads linear in its feathering rate, N m s/rad
-    /// (zero without `aero.rotational_loads`): the feathering hinge's damping, integrated
-    /// implicitly by rapier, the explicit loads less that damping at the step's start.
+    /// Per wing, the part of its free strips' turning loads linear in its feathering rate,
+    /// N m s/rad (zero without `aero.rotational_loads`): rapier integrates it implicitly as the
+    /// feathering hinge's damping, and a torque pair at the step's starting rate takes it out
+    /// of the explicit loads.
     pub feathering_damping: [f64; 2],
     /// The velocities of the left wing, the right wing and the fuselage at the last `apply`,
     /// and its time: the accelerations of the explicit added mass.
@@ -706,7 +707,7 @@ impl Stage {
         let frame = world.frame();
         let loaded = loaded_bodies(world);
         let split = a.rotational_loads && m.wing.feathering;
-        let feathering = [0, 1].map(|i| world.feathering(m, i));
+        let feathering = split.then(|| [0, 1].map(|i| world.feathering(m, i)));
         let bodies = &mut world.physics.bodies;
         let fus = &bodies[world.fuselage];
         // Per loaded body (left wing, right wing, fuselage): the force and its moment about
@@ -808,6 +809,8 @@ impl Stage {
                     strip_force(air, &wing, 0.0, a.rho, &revolving, None).alpha
                 }
             };
+            // A negative sum would make rapier's implicit damping a source; the explicit loads
+            // then keep all of it.
             self.feathering_damping[i] = damping.max(0.0);
             loads.force = loads.drag + loads.lift + turning;
             // The flapping hinge A lies on the body x axis through the spar root; the tied
@@ -834,7 +837,7 @@ impl Stage {
                 }
             }
         }
-        if split {
+        if let Some(feathering) = feathering {
             // As explicit loads the turning loads' damping of the feathering carried a large
             // step error (docs/accuracy.md): the part linear in the feathering rate becomes the
             // hinge's damping, which rapier integrates implicitly, and a torque pair at the
