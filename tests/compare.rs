@@ -95,12 +95,7 @@ fn one_job_and_two_jobs_write_the_same_bytes() {
     let json: serde_json::Value =
         serde_json::from_slice(&fa.iter().find(|f| f.0 == "comparison.json").unwrap().1).unwrap();
     assert_eq!(json["scenes"][2], "flight-undulating");
-    let time = json["rows"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|r| r["metric"] == "sim_time_s")
-        .unwrap();
+    let time = common::row(&json, "sim_time_s");
     for v in time["values"].as_array().unwrap() {
         assert!((v.as_f64().unwrap() - 0.05).abs() < 1e-3, "{v}");
     }
@@ -295,20 +290,9 @@ fn compare_sets_each_trial_beside_its_scene() {
     };
     let out = tmp("trials");
     let json = with_trials(&out, &[]);
-    let names: Vec<&str> = json["scenes"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|s| s.as_str().unwrap())
-        .collect();
-    assert_eq!(names, common::FLIGHTS_AND_TRIALS);
-    let row = |metric: &str| -> Vec<serde_json::Value> {
-        json["rows"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|r| r["metric"] == metric)
-            .unwrap()["values"]
+    assert_eq!(common::strings(&json["scenes"]), common::FLIGHTS_AND_TRIALS);
+    let row = |metric: &str| {
+        common::row(&json, metric)["values"]
             .as_array()
             .unwrap()
             .clone()
@@ -348,12 +332,7 @@ fn compare_sets_each_trial_beside_its_scene() {
         .map(|s| s.as_str().unwrap())
         .collect();
     assert_eq!(flown, ["flight-none", "flight-fixed", "flight-undulating"]);
-    let distance = &json["rows"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|r| r["metric"] == "forward_distance_m")
-        .unwrap()["values"];
+    let distance = &common::row(&json, "forward_distance_m")["values"];
     let mut csv = csv::Reader::from_path(varied.join("ensemble.csv")).unwrap();
     let header = csv.headers().unwrap().clone();
     let column = |name: &str| header.iter().position(|h| h == name).unwrap();

@@ -56,22 +56,16 @@ fn the_undulating_flight_twice_gives_identical_outputs() {
 #[test]
 fn json_numbers_read_back_as_written() {
     let out = common::temp_dir("determinism-json");
-    let o = common::brb([
-        "run",
+    let line = common::run_json_line(
         "scenes/turning-loads/flight-undulating.toml",
-        "--duration",
         "0.3",
-        "--no-record",
-        "--json",
-        "--set",
-        "flight.release_speed_m_s=2",
-        "--set",
-        "flight.release_pitch_rate_deg_s=0",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", common::stderr(&o));
-    let line = common::stdout(&o).lines().next().unwrap().to_string();
+        &[
+            "flight.release_speed_m_s=2",
+            "flight.release_pitch_rate_deg_s=0",
+        ],
+        &out,
+        false,
+    );
     let parsed: serde_json::Value = serde_json::from_str(&line).unwrap();
     assert_eq!(serde_json::to_string(&parsed).unwrap(), line);
     let once_misread = "-2.3496797660448006";

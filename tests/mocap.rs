@@ -472,12 +472,10 @@ fn validate_writes_the_table_and_the_plots() {
     assert_eq!(rows.len(), expect.fields().len());
     for (row, (name, value)) in rows.iter().zip(expect.fields()) {
         assert_eq!(row["metric"], name);
-        // serde_json's parser may be one ulp off.
+        // Exact: serde_json reads back the double written (`float_roundtrip`,
+        // tests/determinism.rs).
         let got = row["trial"].as_f64().unwrap();
-        assert!(
-            (got - value).abs() <= 1e-12 * value.abs(),
-            "{name}: {got} vs {value}"
-        );
+        assert_eq!(got, value, "{name}");
     }
     assert_eq!(json["trial"]["correction"], "right");
     // The air loads along the trial: the trial's own, window by window from let-go, and the

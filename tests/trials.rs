@@ -22,16 +22,6 @@ fn brb_json(tag: &str, args: &[&str]) -> serde_json::Value {
     serde_json::from_slice(&o.stdout).unwrap()
 }
 
-/// The row of a comparison's or a validation's JSON named `metric`.
-fn row<'a>(json: &'a serde_json::Value, metric: &str) -> &'a serde_json::Value {
-    json["rows"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|r| r["metric"] == metric)
-        .unwrap_or_else(|| panic!("no row {metric}"))
-}
-
 /// The three flight scenes, each held to its own trial's pitch, at the bench pair's band
 /// loss of `scenes/regime-loads.toml` (the loss the flight scenes' free-flight fit replaces):
 /// each metric row of the comparison's JSON by name, its values in the order
@@ -55,7 +45,7 @@ fn held_flights() -> impl Fn(&str) -> Vec<f64> {
     );
     assert_eq!(common::strings(&json["scenes"]), common::FLIGHTS_AND_TRIALS);
     move |metric: &str| {
-        row(&json, metric)["values"]
+        common::row(&json, metric)["values"]
             .as_array()
             .unwrap()
             .iter()
@@ -158,7 +148,7 @@ fn a_held_flights_beat_curve_is_its_strokes() {
             "--hold-pitch",
         ],
     );
-    let sim = |metric: &str| row(&json, metric)["sim"].as_f64().unwrap();
+    let sim = |metric: &str| common::row(&json, metric)["sim"].as_f64().unwrap();
     let (early, late) = (
         sim("flap_frequency_early_hz"),
         sim("flap_frequency_late_hz"),

@@ -79,6 +79,17 @@ pub fn run_json(
     out: &Path,
     record: bool,
 ) -> serde_json::Value {
+    serde_json::from_str(&run_json_line(scene, duration, sets, out, record)).unwrap()
+}
+
+/// [`run_json`]'s first line as brb printed it, unparsed.
+pub fn run_json_line(
+    scene: &str,
+    duration: &str,
+    sets: &[&str],
+    out: &Path,
+    record: bool,
+) -> String {
     let _ = std::fs::remove_dir_all(out);
     let mut args = vec![
         "run".to_string(),
@@ -99,8 +110,17 @@ pub fn run_json(
     let o = brb(&args);
     assert!(o.status.success(), "{args:?}: {}", stderr(&o));
     let stdout = String::from_utf8(o.stdout).unwrap();
-    let line = stdout.lines().next().expect("one JSON line");
-    serde_json::from_str(line).unwrap()
+    stdout.lines().next().expect("one JSON line").to_owned()
+}
+
+/// The row named `metric` of a comparison's or a validation's JSON.
+pub fn row<'a>(json: &'a serde_json::Value, metric: &str) -> &'a serde_json::Value {
+    json["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["metric"] == metric)
+        .unwrap_or_else(|| panic!("no row {metric}"))
 }
 
 /// `brb run --json`'s metrics without the fields that time the run on the machine
