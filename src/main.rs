@@ -5,8 +5,25 @@ use brb::analysis::mocap::Correction;
 use brb::commands::runner::View;
 use brb::commands::{self, Error};
 use clap::{Parser, Subcommand};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+
+/// `println!` that hands a failed write to stdout back as [`Error::Stdout`] instead of
+/// panicking, so that a closed pipe ends `brb` quietly.
+macro_rules! out {
+    ($($arg:tt)*) => {
+        put(format_args!("{}\n", format_args!($($arg)*)))?
+    };
+}
+
+/// Writes to stdout; see [`out!`].
+fn put(text: std::fmt::Arguments) -> Result<(), Error> {
+    std::io::stdout()
+        .lock()
+        .write_fmt(text)
+        .map_err(Error::Stdout)
+}
 
 #[derive(Parser)]
 #[command(
@@ -26,7 +43,7 @@ struct RunsArgs {
     #[arg(long)]
     jobs: Option<usize>,
     /// Simulated time per run, s (overrides sim.duration_s).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
     /// Override a scene value in every run: `--set abdomen.m2_g=2.0`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -116,7 +133,7 @@ enum Command {
         #[arg(long, default_value = "out")]
         out: PathBuf,
         /// Simulated time, s (overrides sim.duration_s).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         duration: Option<f64>,
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
@@ -217,7 +234,7 @@ enum Command {
         #[arg(long)]
         json: bool,
         /// Simulated time, s (overrides sim.duration_s).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         duration: Option<f64>,
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
@@ -239,13 +256,13 @@ enum Command {
     Tunnel {
         scene: PathBuf,
         /// Air speed, m/s.
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         speed: f64,
         /// Angles of attack, deg: FIRST:LAST:N.
         #[arg(long, default_value = "-10:40:6", allow_hyphen_values = true)]
         aoa: String,
         /// Averages start at the first stroke maximum after this share of the duration.
-        #[arg(long, default_value_t = 0.5)]
+        #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
         settle: f64,
         #[arg(long)]
         out: Option<PathBuf>,
@@ -341,6 +358,8 @@ fn main() -> ExitCode {
     let args = Args::parse();
     match execute(args.command) {
         Ok(()) => ExitCode::SUCCESS,
+        // The reader has what it wanted (`brb run --json | head -1`), as ripgrep treats it.
+        Err(Error::Stdout(e)) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("brb: error: {e}");
             ExitCode::from(e.exit_code() as u8)
@@ -351,7 +370,7 @@ fn main() -> ExitCode {
 fn execute(command: Command) -> Result<(), Error> {
     match command {
         Command::Check { scene, set } => {
-            println!("{}", commands::run::check(&scene, &set)?);
+            out!("{}", commands::run::check(&scene, &set)?);
         }
         Command::Run {
             scenes,
@@ -372,11 +391,11 @@ fn execute(command: Command) -> Result<(), Error> {
             for result in &results {
                 if json {
                     let line = serde_json::to_string(&result.metrics).expect("metrics serialize");
-                    println!("{line}");
+                    out!("{line}");
                 } else {
-                    println!("{}", commands::runner::summary(&result.metrics));
+                    out!("{}", commands::runner::summary(&result.metrics));
                     for p in result.csv.iter().chain(&result.rrd) {
-                        println!("wrote {}", p.display());
+                        out!("wrote {}", p.display());
                     }
                 }
             }
@@ -399,8 +418,9 @@ fn execute(command: Command) -> Result<(), Error> {
                 ..Default::default()
             };
             let report = commands::study::run(&opts)?;
+            out!("{}", report.markdown);
             for f in &report.files {
-                println!("wrote {}", out.join(f).display());
+                out!("wrote {}", out.join(f).display());
             }
         }
         Command::Sweep {
@@ -429,9 +449,10 @@ fn execute(command: Command) -> Result<(), Error> {
             };
             let report = commands::sweep::run(&opts)?;
             if report.resumed > 0 {
-                println!(
+                out!(
                     "resumed {} of {} runs from the journal",
-                    report.resumed, report.runs
+                    report.resumed,
+                    report.runs
                 );
             }
             if report.failed > 0 {
@@ -440,8 +461,8 @@ fn execute(command: Command) -> Result<(), Error> {
                     report.failed, report.runs
                 );
             }
-            println!("wrote {} ({} runs)", report.csv.display(), report.runs);
-            println!("wrote {}", report.timing.display());
+            out!("wrote {} ({} runs)", report.csv.display(), report.runs);
+            out!("wrote {}", report.timing.display());
         }
         Command::Fit {
             scene,
@@ -488,20 +509,20 @@ fn execute(command: Command) -> Result<(), Error> {
             };
             let report = commands::fit::run(&opts, &command)?;
             if json {
-                println!(
+                out!(
                     "{}",
                     serde_json::to_string_pretty(&report).expect("serializes")
                 );
             } else {
-                print!("{}", commands::fit::table(&report));
+                put(format_args!("{}", commands::fit::table(&report)))?;
                 let (data, plots): (Vec<&String>, Vec<&String>) = report
                     .files
                     .iter()
                     .partition(|f| !f.ends_with(".png") && !f.ends_with(".svg"));
                 for f in data {
-                    println!("wrote {}", out.join(f).display());
+                    out!("wrote {}", out.join(f).display());
                 }
-                println!(
+                out!(
                     "wrote {} plots (PNG and SVG) in {}: fit-history, fit-TRIAL-*",
                     plots.len(),
                     out.display()
@@ -510,7 +531,7 @@ fn execute(command: Command) -> Result<(), Error> {
         }
         Command::Merge { inputs, out } => {
             let runs = commands::sweep::merge(&inputs, &out)?;
-            println!("wrote {} ({runs} runs)", out.display());
+            out!("wrote {} ({runs} runs)", out.display());
         }
         Command::Compare {
             scenes,
@@ -538,7 +559,7 @@ fn execute(command: Command) -> Result<(), Error> {
                 hold_pitch,
             };
             let (c, _) = commands::compare::run(&opts)?;
-            report(json, &c, &commands::compare::table(&c), &out, &c.files);
+            report(json, &c, &commands::compare::table(&c), &out, &c.files)?;
         }
         Command::Validate {
             scene,
@@ -564,7 +585,7 @@ fn execute(command: Command) -> Result<(), Error> {
                 hold_pitch,
             };
             let v = commands::validate::run(&opts)?;
-            report(json, &v, &commands::validate::table(&v), &out, &v.files);
+            report(json, &v, &commands::validate::table(&v), &out, &v.files)?;
         }
         Command::Tunnel {
             scene,
@@ -593,7 +614,7 @@ fn execute(command: Command) -> Result<(), Error> {
             };
             let t = commands::tunnel::run(&opts)?;
             let out = out.unwrap_or_default();
-            report(json, &t, &commands::tunnel::table(&t), &out, &t.files);
+            report(json, &t, &commands::tunnel::table(&t), &out, &t.files)?;
         }
         Command::Mocap {
             files,
@@ -601,7 +622,7 @@ fn execute(command: Command) -> Result<(), Error> {
             json,
         } => {
             let c = commands::mocap::trials(&files, correction)?;
-            report(json, &c, &commands::compare::table(&c), Path::new(""), &[]);
+            report(json, &c, &commands::compare::table(&c), Path::new(""), &[])?;
         }
     }
     Ok(())
@@ -609,13 +630,20 @@ fn execute(command: Command) -> Result<(), Error> {
 
 /// Prints a command's result: as one JSON object, or as its table and the files it wrote
 /// (relative to `out`).
-fn report(json: bool, value: &impl serde::Serialize, table: &str, out: &Path, files: &[String]) {
+fn report(
+    json: bool,
+    value: &impl serde::Serialize,
+    table: &str,
+    out: &Path,
+    files: &[String],
+) -> Result<(), Error> {
     if json {
-        println!("{}", serde_json::to_string(value).expect("serializes"));
+        out!("{}", serde_json::to_string(value).expect("serializes"));
     } else {
-        print!("{table}");
+        put(format_args!("{table}"))?;
         for f in files {
-            println!("wrote {}", out.join(f).display());
+            out!("wrote {}", out.join(f).display());
         }
     }
+    Ok(())
 }

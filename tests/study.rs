@@ -116,7 +116,6 @@ fn bench_study_writes_its_tables_and_plots() {
         torques: vec![0.02, 0.04],
         jobs: Some(2),
         progress: false,
-        print: false,
         ..Default::default()
     };
     let variants = brb::commands::study::variants(&opts);

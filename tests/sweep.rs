@@ -312,6 +312,24 @@ fn bad_sweeps_exit_2_naming_the_problem_and_write_nothing() {
             &["--vary", "abdomen.m2_g=1:2", "--trials", "0"],
             "--trials 0",
         ),
+        // A plan that would exhaust memory before the first run, or overflow its count.
+        (
+            &["--vary", "abdomen.m2_g=1:2:100000000000"],
+            "100000000000 points",
+        ),
+        (
+            &[
+                "--vary",
+                "abdomen.m2_g=1:2:4294967296",
+                "--vary",
+                "abdomen.d3_mm=50:60:4294967296",
+            ],
+            "4294967296 x 4294967296",
+        ),
+        (
+            &["--vary", "abdomen.m2_g=1:2", "--trials", "2000000"],
+            "--trials 2000000",
+        ),
         (&["--vary", "abdomen.m2_g=1:2:2", "--seed", "3"], "--seed"),
         (&["--vary", "abdomen.m2_g=1:2:2", "--jobs", "0"], "--jobs 0"),
     ];

@@ -51,6 +51,10 @@ pub enum Error {
     /// A command whose runs finished but cannot give what it was asked for.
     #[error("{0}")]
     Failed(String),
+    /// The command's own output could not be written to stdout. A reader that closed the pipe
+    /// early (`brb run --json | head -1`) has all it asked for: `brb` then stops quietly.
+    #[error("stdout: {0}")]
+    Stdout(#[source] std::io::Error),
     /// Runs that ran to the end with their files written, but whose crank stalled: exit 3.
     #[error("the crank stalled in {}: no strokes to report (see the summary)", .0.join(", "))]
     Stalled(Vec<String>),
@@ -77,7 +81,8 @@ impl Error {
             | Error::File { .. }
             | Error::Record(RecordError::Write(_))
             | Error::Plot(_)
-            | Error::Failed(_) => 1,
+            | Error::Failed(_)
+            | Error::Stdout(_) => 1,
             Error::Stalled(_) => 3,
         }
     }

@@ -50,8 +50,6 @@ pub struct StudyOptions {
     pub reference_torque: f64,
     /// Show a progress bar on a terminal.
     pub progress: bool,
-    /// Print the summary table to stdout.
-    pub print: bool,
 }
 
 impl Default for StudyOptions {
@@ -65,7 +63,6 @@ impl Default for StudyOptions {
             torques: PAPER_TORQUES.to_vec(),
             reference_torque: REFERENCE_TORQUE,
             progress: true,
-            print: true,
         }
     }
 }
@@ -368,6 +365,9 @@ pub struct StudyReport {
     pub summary: Vec<SummaryRow>,
     pub runs: Vec<RunRecord>,
     pub files: Vec<String>,
+    /// `bench-study.md`'s text, for the command line to print.
+    #[serde(skip)]
+    pub markdown: String,
 }
 
 /// One run as recorded in the JSON.
@@ -553,6 +553,7 @@ pub fn analyse(opts: &StudyOptions, runs: &[VariantRun]) -> StudyReport {
             })
             .collect(),
         files: Vec::new(),
+        markdown: String::new(),
     };
     report.summary = summary_rows(&report);
     report
@@ -993,8 +994,6 @@ fn write_outputs(
         let path = dir.join(name);
         write_atomic(&path, |f| f.write_all(text.as_bytes())).map_err(Error::file(&path))?;
     }
-    if opts.print {
-        println!("{md}");
-    }
+    report.markdown = md;
     Ok(())
 }

@@ -148,6 +148,10 @@ pub struct SweepOptions {
     pub resume: bool,
 }
 
+/// The most runs one sweep (or ensemble, or fit's average) plans: a million flights are weeks
+/// of a core; past it the plan's own memory is the first thing to fail.
+pub const MAX_RUNS: usize = 1_000_000;
+
 /// The points of the sweep, in run order: one value per axis.
 pub fn points(
     axes: &[Axis],
@@ -182,8 +186,17 @@ pub fn points(
                 })
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let total = sizes.iter().try_fold(1usize, |acc, n| acc.checked_mul(*n));
-        let total = total.ok_or_else(|| Error::Usage("the grid is too large".into()))?;
+        let total = sizes
+            .iter()
+            .try_fold(1usize, |acc, n| acc.checked_mul(*n))
+            .filter(|&t| t <= MAX_RUNS);
+        let total = total.ok_or_else(|| {
+            let shape: Vec<String> = sizes.iter().map(usize::to_string).collect();
+            Error::Usage(format!(
+                "the grid of {} points is more than the {MAX_RUNS} runs a sweep plans: use fewer points, or --trials",
+                shape.join(" x ")
+            ))
+        })?;
         return Ok((0..total)
             .map(|mut run| {
                 // Mixed-radix digits of the run index, the last axis fastest.
@@ -198,6 +211,11 @@ pub fn points(
     };
     if trials == 0 {
         return Err(Error::Usage("--trials 0: at least one trial".into()));
+    }
+    if trials > MAX_RUNS {
+        return Err(Error::Usage(format!(
+            "--trials {trials}: more than the {MAX_RUNS} runs a sweep plans"
+        )));
     }
     if let Some(a) = axes.iter().find(|a| a.n.is_some()) {
         return Err(Error::Usage(format!(

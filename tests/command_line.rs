@@ -1,0 +1,81 @@
+//! The command line as a script meets it: a reader that stops early, and numbers out of range.
+
+mod common;
+
+use std::process::Stdio;
+
+/// `brb run --json | head -1` and the like: a reader that has closed the pipe before `brb`
+/// writes. The write fails with EPIPE; `brb` stops quietly with success, as ripgrep does, where
+/// `println!` would panic with exit 101.
+#[test]
+fn a_closed_pipe_ends_brb_quietly() {
+    for args in [
+        vec!["check", "scenes/bench-fixed.toml"],
+        vec![
+            "run",
+            "scenes/bench-fixed.toml",
+            "--duration",
+            "0.002",
+            "--no-record",
+            "--json",
+        ],
+        vec!["mocap", "assets/mocap/none.csv", "--json"],
+    ] {
+        let (reader, writer) = std::io::pipe().expect("a pipe");
+        // Closed before brb starts, so every write to stdout fails: no race with the child.
+        drop(reader);
+        let o = common::brb_command()
+            .args(&args)
+            .stdout(writer)
+            .stderr(Stdio::piped())
+            .output()
+            .expect("brb runs");
+        let stderr = common::stderr(&o);
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {stderr}");
+        assert!(stderr.is_empty(), "{args:?}: {stderr}");
+    }
+}
+
+/// A negative number reaches brb's own check, which names the flag and the range, instead of
+/// clap's "unexpected argument '-1'".
+#[test]
+fn a_negative_number_is_refused_by_name() {
+    for (args, expected) in [
+        (
+            vec!["run", "scenes/bench-fixed.toml", "--duration", "-1"],
+            "--duration -1: must be a positive number of seconds",
+        ),
+        (
+            vec!["tunnel", "scenes/flight-undulating.toml", "--speed", "-3"],
+            "--speed -3: must be a speed of 0 m/s or more",
+        ),
+        (
+            vec![
+                "tunnel",
+                "scenes/flight-undulating.toml",
+                "--speed",
+                "3",
+                "--settle",
+                "-0.5",
+            ],
+            "--settle -0.5: must be a share of the duration in [0, 1)",
+        ),
+        (
+            vec![
+                "sweep",
+                "scenes/bench-fixed.toml",
+                "--vary",
+                "abdomen.m2_g=1:2:2",
+                "--duration",
+                "-2",
+            ],
+            "--duration -2: must be a positive number of seconds",
+        ),
+    ] {
+        let o = common::brb(&args);
+        let stderr = common::stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(expected), "{args:?}: {stderr}");
+    }
+}
