@@ -78,6 +78,23 @@ fn errors_name_file_key_and_reason() {
             &[],
             &["dt.toml:3:1", "sim.dt_s", "not a usable step"],
         ),
+        // An extreme value is shown in exponent form, not as three hundred digits.
+        (
+            "tiny_dt.toml",
+            "[sim]\ndt_s = 1e-300\n",
+            &[],
+            &[
+                "tiny_dt.toml:3:1",
+                "sim.dt_s",
+                "1e-300 s is not a usable step",
+            ],
+        ),
+        (
+            "tiny_step.toml",
+            "[sim]\nmax_crank_step_deg = -2.5e-20\n",
+            &[],
+            &["sim.max_crank_step_deg", "must be positive, got -2.5e-20"],
+        ),
         (
             "band.toml",
             "[band]\ntorque_curve = [[0.0, 0.0], [40.0, 0.02], [80.0, 0.01]]\n",

@@ -274,7 +274,10 @@ pub struct Sim {
     /// Loop-closure drift above which the run is stopped as diverged.
     pub max_loop_drift_mm: f64,
     /// Largest crank rotation in one step: near the crank's dead centres the light crank
-    /// whips round, and the step shrinks so that it turns at most this much.
+    /// whips round, and the step shrinks so that it turns at most this much. No step is
+    /// shorter than `dt_s / 1000`, however fast the crank turns (a snapping linkage, or a
+    /// limit finer than the crank's rate times that): there the limit is not met, so a
+    /// convergence study lowers `dt_s` with it.
     pub max_crank_step_deg: f64,
     /// What else sizes a step: `crank_turn` (the turn limit alone) or `crank_error` (and the
     /// crank angle's local error).

@@ -12,6 +12,21 @@ pub const MAX_SAMPLES: f64 = 2e6;
 /// Most 3D frames a recording may hold (about 1.3 kB each in memory with 20 strips a wing).
 pub const MAX_FRAMES: f64 = 2e5;
 
+/// A number as an error message shows it: plain where that is short, in exponent form where a
+/// plain form would run to dozens of digits (`1e-300`, not three hundred zeros).
+struct Num(f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let v = self.0;
+        if v == 0.0 || !v.is_finite() || (1e-4..1e12).contains(&v.abs()) {
+            write!(f, "{v}")
+        } else {
+            write!(f, "{v:e}")
+        }
+    }
+}
+
 /// A scene name is used for file names under `--out`: no separators, no leading dot.
 fn name_ok(name: &str) -> bool {
     (1..=100).contains(&name.len())
@@ -109,7 +124,7 @@ fn values(s: &LoadedScene) -> Result<(), SceneError> {
     for (key, v) in positive {
         finite(s, key, v)?;
         if v <= 0.0 {
-            return Err(s.error(key, format!("must be positive, got {v}")));
+            return Err(s.error(key, format!("must be positive, got {}", Num(v))));
         }
     }
     let non_negative: [(&str, f64); 10] = [
@@ -130,7 +145,7 @@ fn values(s: &LoadedScene) -> Result<(), SceneError> {
     for (key, v) in non_negative {
         finite(s, key, v)?;
         if v < 0.0 {
-            return Err(s.error(key, format!("must not be negative, got {v}")));
+            return Err(s.error(key, format!("must not be negative, got {}", Num(v))));
         }
     }
     for (key, v) in [
@@ -224,7 +239,10 @@ fn values(s: &LoadedScene) -> Result<(), SceneError> {
             } else {
                 format!(" {unit}")
             };
-            return Err(s.error(key, format!("must lie in {l}{lo}, {hi}]{unit}, got {v}")));
+            return Err(s.error(
+                key,
+                format!("must lie in {l}{lo}, {hi}]{unit}, got {}", Num(v)),
+            ));
         }
     }
     Ok(())
@@ -252,7 +270,7 @@ fn solver(s: &LoadedScene) -> Result<(), SceneError> {
     if !(1e-7..=1e-3).contains(&dt) {
         return Err(s.error(
             "sim.dt_s",
-            format!("{dt} s is not a usable step for this mechanism: use 1e-7 to 1e-3 s (the TPU hinges and the 8 Hz stroke need at least ~1e3 steps per cycle)"),
+            format!("{} s is not a usable step for this mechanism: use 1e-7 to 1e-3 s (the TPU hinges and the 8 Hz stroke need at least ~1e3 steps per cycle)", Num(dt)),
         ));
     }
     if sc.sim.substeps == 0 || sc.sim.substeps > 64 {
@@ -290,7 +308,7 @@ fn wing(s: &LoadedScene) -> Result<(), SceneError> {
     if reach >= w.l6_mm {
         return Err(s.error_among(
             &["wing.l7_mm", "wing.phi_deg", "wing.l6_mm"],
-            format!("the hindwing's inner edge reaches {reach:.1} mm along the span (l7 sin Phi), beyond the span l6 = {} mm", w.l6_mm),
+            format!("the hindwing's inner edge reaches {reach:.1} mm along the span (l7 sin Phi), beyond the span l6 = {} mm", Num(w.l6_mm)),
         ));
     }
     let i_max = w.m1_g * 1e-3 * (w.l6_mm * 1e-3).powi(2);
@@ -385,7 +403,7 @@ fn aero(s: &LoadedScene) -> Result<(), SceneError> {
     if c < 0.0 {
         return Err(s.error(
             "band.damping_mnm_s_per_rad",
-            format!("must not be negative, got {c}"),
+            format!("must not be negative, got {}", Num(c)),
         ));
     }
     let a = &s.scene.aero;
@@ -399,13 +417,16 @@ fn aero(s: &LoadedScene) -> Result<(), SceneError> {
     if !(0.0..=90.0).contains(&a.paper_aoa_deg) {
         return Err(s.error(
             "aero.paper_aoa_deg",
-            format!("must lie in [0, 90] deg, got {}", a.paper_aoa_deg),
+            format!("must lie in [0, 90] deg, got {}", Num(a.paper_aoa_deg)),
         ));
     }
     if let Some(u) = a.u_ref_m_s {
         finite(s, "aero.u_ref_m_s", u)?;
         if u <= 0.0 {
-            return Err(s.error("aero.u_ref_m_s", format!("must be positive, got {u}")));
+            return Err(s.error(
+                "aero.u_ref_m_s",
+                format!("must be positive, got {}", Num(u)),
+            ));
         }
     }
     for v in a.wind_m_s {
@@ -417,7 +438,10 @@ fn aero(s: &LoadedScene) -> Result<(), SceneError> {
         if k <= 0.0 {
             return Err(s.error(
                 key,
-                format!("must be positive (omit it for a rigid membrane), got {k}"),
+                format!(
+                    "must be positive (omit it for a rigid membrane), got {}",
+                    Num(k)
+                ),
             ));
         }
         // The give turns each strip's chord to meet its own air; the paper's fixed angle has
@@ -455,7 +479,7 @@ fn aero(s: &LoadedScene) -> Result<(), SceneError> {
     if band_length <= 0.0 {
         return Err(s.error(
             "fuselage.band_length_mm",
-            format!("must be positive, got {band_length}"),
+            format!("must be positive, got {}", Num(band_length)),
         ));
     }
     let f = &s.scene.flight;
@@ -488,7 +512,7 @@ fn aero(s: &LoadedScene) -> Result<(), SceneError> {
             "flight.throw_s",
             format!(
                 "must lie in [0, {MAX_THROW_S}] s (a hand's throw before the release), got {}",
-                f.throw_s
+                Num(f.throw_s)
             ),
         ));
     }
