@@ -2,7 +2,7 @@
 //!
 //! [`metrics`] reduces a run's samples to its bench metrics; [`flight`] computes the flight
 //! metrics the same way for a simulation and a motion-capture trial; [`mocap`] reads the
-//! trials; [`signal`] holds the filters and fits they share. Uses the `model` and `sim`
+//! trials; `signal` holds the filters and fits they share. Uses the `model` and `sim`
 //! layers (a run's samples), never a command or an output.
 
 pub mod flight;

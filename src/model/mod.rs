@@ -2,9 +2,9 @@
 //! once. Like MuJoCo's `mjModel`, a [`Model`] never changes while a simulation runs; the
 //! mutable state lives in the `world` layer.
 //!
-//! The lowest layer: it imports nothing of brb. It owns the compiled parts ([`parts`]), the
+//! The lowest layer: it imports nothing of brb. It owns the compiled parts (`parts`), the
 //! runtime choices a scene makes ([`kinds`]), the exact linkage kinematics ([`linkage`]), the
-//! planform ([`planform`]), mass properties ([`inertia`]), the air's added mass on the
+//! planform (`planform`), mass properties (`inertia`), the air's added mass on the
 //! membrane ([`added_mass`]), the flat plate of the translating regime ([`plate`]) and the
 //! frames ([`frames`]). The `scene` layer compiles a scene
 //! file into it.

@@ -552,7 +552,7 @@ pub fn robot_view_name(label: &str, colour: usize) -> String {
 
 /// The layout of a recording of the configurations `labels` (the runs of `models`): on top,
 /// one 3D view per configuration in its robot's body frame (its origin the fuselage, so that
-/// the view follows the robot however it flies, with the eye of [`robot_eye`]); below, the
+/// the view follows the robot however it flies, with the eye of `robot_eye`); below, the
 /// world view with the floor, the paths and the trials beside the plot groups, one tab per
 /// group (the flight's first in free flight), each a grid of panels with every
 /// configuration's series overlaid, without legends (see [`Panel`]). `colours` are the

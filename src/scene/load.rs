@@ -11,7 +11,7 @@
 //! written, the key path and the reason.
 //!
 //! Units: keys whose value is not SI say their unit in their name (`_mm`, `_deg`, `_g`,
-//! `_mnm_per_rad`); [`super::compile`] converts everything to SI once.
+//! `_mnm_per_rad`); [`super::compile()`] converts everything to SI once.
 
 use super::error::SceneError;
 use super::format::Scene;

@@ -3,9 +3,9 @@
 //!
 //! A scene is TOML. An experiment file names the robot file it builds on with
 //! `include = "brb.toml"` and overrides only what it changes; `--set key.path=value`
-//! overrides on the command line use the same dotted paths ([`load`]). The merged layers
+//! overrides on the command line use the same dotted paths ([`load()`]). The merged layers
 //! deserialize into [`Scene`] ([`format`]: every key required, unknown keys refused), are
-//! checked physically ([`validate`]) and compiled to SI ([`compile`]). Every error names the
+//! checked physically (`validate`) and compiled to SI ([`compile()`]). Every error names the
 //! file, the line and column where the key was written, the key path and the reason.
 //!
 //! Uses only the `model` layer.
