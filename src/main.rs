@@ -119,6 +119,7 @@ impl From<ViewArgs> for View {
 enum Command {
     /// Validate a scene file (and its includes) without running it.
     Check {
+        /// The scene file (TOML; its includes are read too).
         scene: PathBuf,
         /// Override a scene value: `--set abdomen.m2_g=2.0`.
         #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -127,6 +128,7 @@ enum Command {
     /// Run scenes headless: print a summary each, write DIR/NAME.csv and the rerun
     /// recording DIR/NAME.rrd.
     Run {
+        /// The scene files, run in order.
         #[arg(required = true)]
         scenes: Vec<PathBuf>,
         /// Output folder for the CSV.
@@ -135,6 +137,7 @@ enum Command {
         /// Simulated time, s (overrides sim.duration_s).
         #[arg(long, allow_negative_numbers = true)]
         duration: Option<f64>,
+        /// Override a scene value in every scene: `--set abdomen.m2_g=2.0`.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
         /// Print the metrics as one JSON object.
@@ -147,6 +150,7 @@ enum Command {
     /// variants in parallel, writes tables, JSON, PNG plots and CSVs to DIR. Each variant's
     /// own overrides come after `--set`.
     BenchStudy {
+        /// Output folder.
         #[arg(long, default_value = "out/bench-study")]
         out: PathBuf,
         #[command(flatten)]
@@ -158,6 +162,7 @@ enum Command {
     /// Runs one scene over a grid (or random trials) of values of its keys, in parallel:
     /// one row of metrics per run in DIR/sweep.csv (DIR/sweep.K-of-N.csv for a shard).
     Sweep {
+        /// The scene every run starts from.
         scene: PathBuf,
         #[command(flatten)]
         grid: GridArgs,
@@ -168,6 +173,7 @@ enum Command {
         /// time limit, a pre-empted node), then write the whole CSV.
         #[arg(long)]
         resume: bool,
+        /// Output folder (the sweep's CSV, its journal and its timing).
         #[arg(long, default_value = "out/sweep")]
         out: PathBuf,
         #[command(flatten)]
@@ -175,8 +181,10 @@ enum Command {
     },
     /// Joins the shards of a sweep (their CSVs) into one CSV ordered by run.
     Merge {
+        /// The shards' CSVs (`sweep.K-of-N.csv`), in any order.
         #[arg(required = true)]
         inputs: Vec<PathBuf>,
+        /// The merged CSV.
         #[arg(long, value_name = "FILE")]
         out: PathBuf,
     },
@@ -185,6 +193,7 @@ enum Command {
     /// scene flies again from each point of that grid (the release ensemble): means, spreads
     /// and paired sign tests, DIR/ensemble.csv.
     Compare {
+        /// The scene files, one column each.
         #[arg(required = true)]
         scenes: Vec<PathBuf>,
         #[command(flatten)]
@@ -206,6 +215,7 @@ enum Command {
         /// --hold-pitch`): the loads at the trials' attitudes.
         #[arg(long, conflicts_with = "scene_release", requires = "mocap")]
         hold_pitch: bool,
+        /// Output folder.
         #[arg(long, default_value = "out")]
         out: PathBuf,
         /// Print the comparison as JSON instead of the table.
@@ -220,10 +230,12 @@ enum Command {
     /// sim | trial, DIR/validate-NAME.{csv,json}, PNG plots of both flights overlaid, and the
     /// recording DIR/validate-NAME.rrd with the trial beside the simulation.
     Validate {
+        /// A free-flight scene.
         scene: PathBuf,
         /// The trial, in the motion-capture CSV format (assets/mocap/README.md).
         #[arg(long, required = true)]
         mocap: PathBuf,
+        /// Output folder.
         #[arg(long, default_value = "out")]
         out: PathBuf,
         /// How the reference attitude quat_avg is removed: left = conj(quat_avg) q (the
@@ -236,6 +248,7 @@ enum Command {
         /// Simulated time, s (overrides sim.duration_s).
         #[arg(long, allow_negative_numbers = true)]
         duration: Option<f64>,
+        /// Override a scene value: `--set abdomen.m2_g=2.0`.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
         /// Release the flight as the scene says (`flight.release_*`) instead of in the trial's
@@ -254,6 +267,7 @@ enum Command {
     /// thrust and pitching moment about the centre of mass, the trim angle and the static
     /// margin. With --out, DIR/tunnel.{csv,json}.
     Tunnel {
+        /// A free-flight scene (flown clamped).
         scene: PathBuf,
         /// Air speed, m/s.
         #[arg(long, allow_negative_numbers = true)]
@@ -264,8 +278,10 @@ enum Command {
         /// Averages start at the first stroke maximum after this share of the duration.
         #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
         settle: f64,
+        /// Also write DIR/tunnel.{csv,json}.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Print the result as JSON instead of the table.
         #[arg(long)]
         json: bool,
         /// Break the loads down by spanwise strip: where along the span the moment's change
@@ -288,6 +304,7 @@ enum Command {
     /// flown from each trial's let-go; DIR/fit.toml (a scene layer of the fitted values),
     /// DIR/fit.csv (every evaluation), DIR/fit.json (best point, terms, uncertainties), plots.
     Fit {
+        /// The free-flight scene whose keys are fitted.
         scene: PathBuf,
         /// A trial the objective is made of (repeat); one named none/fixed/undulating flies
         /// that abdomen configuration.
@@ -335,6 +352,7 @@ enum Command {
         /// phase at the let-go: --average crank.start_deg=0:270:4.
         #[arg(long, value_name = "KEY=START:STOP:N", allow_hyphen_values = true)]
         average: Vec<String>,
+        /// Output folder.
         #[arg(long, default_value = "out/fit")]
         out: PathBuf,
         /// Print the report as JSON instead of the table.
@@ -345,10 +363,13 @@ enum Command {
     },
     /// Read motion-capture trials and print their flight metrics (no simulation).
     Mocap {
+        /// Trial CSVs (`time, x, y, z, qx, qy, qz, qw`); `quat_avg.csv` beside them is the reference attitude.
         #[arg(required = true)]
         files: Vec<PathBuf>,
+        /// How the reference attitude quat_avg is removed (see `brb validate`).
         #[arg(long, value_enum, default_value_t = Correction::Left)]
         correction: Correction,
+        /// Print the metrics as JSON instead of the table.
         #[arg(long)]
         json: bool,
     },
