@@ -79,3 +79,25 @@ fn a_negative_number_is_refused_by_name() {
         assert!(stderr.contains(expected), "{args:?}: {stderr}");
     }
 }
+
+/// `brb run` of two scenes with one name would write the second's files over the first's:
+/// refused, as `brb compare` refuses it, before anything runs.
+#[test]
+fn two_scenes_of_one_name_are_refused() {
+    let out = common::temp_dir("cli-same-name");
+    let _ = std::fs::remove_dir_all(&out);
+    let o = common::brb([
+        "run",
+        "scenes/bench-fixed.toml",
+        "scenes/bench-fixed.toml",
+        "--duration",
+        "0.002",
+        "--no-record",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = common::stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("are both named `bench-fixed`"), "{stderr}");
+    assert!(!out.exists(), "wrote {}", out.display());
+}

@@ -118,16 +118,7 @@ pub fn run(opts: &CompareOptions) -> Result<(Comparison, Vec<RunOutput>), Error>
         }
         None => Vec::new(),
     };
-    for (i, m) in models.iter().enumerate() {
-        if let Some(j) = models[..i].iter().position(|o| o.name == m.name) {
-            return Err(Error::Usage(format!(
-                "{} and {} are both named `{}`: their outputs would overwrite each other",
-                opts.scenes[j].display(),
-                opts.scenes[i].display(),
-                m.name
-            )));
-        }
-    }
+    cli::check_names_differ(&opts.scenes, &models)?;
     let plan = opts
         .ensemble
         .as_ref()

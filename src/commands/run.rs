@@ -33,6 +33,7 @@ pub fn run(opts: &RunOptions) -> Result<Vec<RunOutput>, Error> {
         .iter()
         .map(|s| runner::load_model(s, &opts.sets, opts.duration))
         .collect::<Result<Vec<_>, _>>()?;
+    runner::check_names_differ(&opts.scenes, &models)?;
     let mut results = models
         .iter()
         .map(|m| runner::run(m, Some(&opts.out), &opts.view))

@@ -40,6 +40,21 @@ pub fn load_model(path: &Path, sets: &[String], duration: Option<f64>) -> Result
     Ok(scene::compile(&loaded)?)
 }
 
+/// Scenes that share a name would write the same files: refused before anything runs.
+pub fn check_names_differ(paths: &[PathBuf], models: &[Model]) -> Result<(), Error> {
+    for (i, m) in models.iter().enumerate() {
+        if let Some(j) = models[..i].iter().position(|o| o.name == m.name) {
+            return Err(Error::Usage(format!(
+                "{} and {} are both named `{}`: their outputs would overwrite each other",
+                paths[j].display(),
+                paths[i].display(),
+                m.name
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// Output of one run.
 pub struct RunOutput {
     pub metrics: Metrics,
