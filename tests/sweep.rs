@@ -404,6 +404,14 @@ fn bad_merges_exit_2_naming_the_problem_and_write_nothing() {
         );
         assert!(!out.exists(), "{inputs:?} wrote {}", out.display());
     }
+    // An output that is one of the shards, spelt another way, is refused and the shard kept.
+    let before = std::fs::read(&a2).unwrap();
+    let onto = a2.parent().unwrap().join(".").join(a2.file_name().unwrap());
+    let o = brb(["merge", &p(&a1), &p(&a2), "--out", &p(&onto)]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("is one of the shards"), "{stderr}");
+    assert_eq!(std::fs::read(&a2).unwrap(), before);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

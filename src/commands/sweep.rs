@@ -596,6 +596,17 @@ pub(crate) fn write_table(
 /// every run of the sweep exactly once. Returns the number of runs.
 pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<usize, Error> {
     let usage = Error::Usage;
+    // The merge is written whole once all shards are read, so an output that is a shard
+    // would replace that shard: a slip of the command line, refused.
+    let same = |a: &Path, b: &Path| {
+        a == b || matches!((a.canonicalize(), b.canonicalize()), (Ok(a), Ok(b)) if a == b)
+    };
+    if let Some(p) = inputs.iter().find(|p| same(p, out)) {
+        return Err(usage(format!(
+            "--out {}: is one of the shards being merged",
+            p.display()
+        )));
+    }
     let mut header: Option<(PathBuf, csv::StringRecord)> = None;
     let mut rows: BTreeMap<usize, (PathBuf, csv::StringRecord)> = BTreeMap::new();
     let mut total: Option<usize> = None;
