@@ -101,3 +101,32 @@ fn two_scenes_of_one_name_are_refused() {
     assert!(stderr.contains("are both named `bench-fixed`"), "{stderr}");
     assert!(!out.exists(), "wrote {}", out.display());
 }
+
+/// `--connect` to a viewer that is not there is refused at once, before anything is written,
+/// where the recording's gRPC sink would have held the run's end for a minute retrying.
+#[test]
+fn a_viewer_that_is_not_there_is_refused_at_once() {
+    // A port nothing listens on: bound, then released.
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let out = common::temp_dir("cli-connect");
+    let _ = std::fs::remove_dir_all(&out);
+    let addr = format!("127.0.0.1:{port}");
+    let o = common::brb([
+        "run",
+        "scenes/bench-fixed.toml",
+        "--duration",
+        "0.002",
+        "--connect",
+        &addr,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = common::stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains(&format!("no viewer at {addr}")), "{stderr}");
+    assert!(!out.exists(), "wrote {}", out.display());
+}

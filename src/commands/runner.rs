@@ -128,9 +128,6 @@ pub fn open_recording(
     file: Option<PathBuf>,
     view: &View,
 ) -> Result<Option<recording::Recording>, Error> {
-    if let Some(dir) = file.as_ref().and_then(|f| f.parent()) {
-        create_dir(dir)?;
-    }
     let opts = recording::Options {
         file: file.filter(|_| view.file),
         connect: view.connect.clone(),

@@ -226,6 +226,11 @@ impl Recording {
             .as_ref()
             .map(|p| (super::files::temp_name(p), p.clone()));
         if let Some((tmp, _)) = &file {
+            if let Some(dir) = tmp.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir).map_err(|e| {
+                    RecordError::Write(format!("{}: cannot create: {e}", dir.display()))
+                })?;
+            }
             let sink = rerun::sink::FileSink::new(tmp)
                 .map_err(|e| RecordError::Write(format!("{}: {e}", tmp.display())))?;
             sinks.push(Box::new(sink));
@@ -449,10 +454,33 @@ fn grpc_sink(addr: &str) -> Result<Box<dyn rerun::sink::LogSink>, RecordError> {
     } else {
         format!("rerun+http://{addr}/proxy")
     };
-    let uri = url
+    let uri: rerun::external::re_uri::ProxyUri = url
         .parse()
         .map_err(|e| RecordError::Viewer(format!("--connect {addr}: {e}")))?;
+    // The gRPC sink connects in the background and would hold the run's end for a minute
+    // trying: a viewer that is not there is bad input, said before anything runs.
+    let origin = &uri.origin;
+    let host = format!("{}:{}", origin.format_host(), origin.port);
+    reachable(&host).map_err(|why| {
+        RecordError::Viewer(format!(
+            "--connect {addr}: no viewer at {host} ({why}): start one with `rerun`, or use --spawn"
+        ))
+    })?;
     Ok(Box::new(rerun::sink::GrpcSink::new(uri)))
+}
+
+/// Whether something accepts a TCP connection at `host` (HOST:PORT) within two seconds.
+fn reachable(host: &str) -> Result<(), String> {
+    use std::net::{TcpStream, ToSocketAddrs};
+    let addrs: Vec<_> = host.to_socket_addrs().map_err(|e| e.to_string())?.collect();
+    let mut last = String::from("the name resolves to no address");
+    for a in addrs {
+        match TcpStream::connect_timeout(&a, std::time::Duration::from_secs(2)) {
+            Ok(_) => return Ok(()),
+            Err(e) => last = e.to_string(),
+        }
+    }
+    Err(last)
 }
 
 /// The entity prefix of the `slot`-th of the configurations `labels`: `NAME/` when several
