@@ -293,7 +293,15 @@ fn the_centre_of_mass_reported_for_a_trim_trims_there() {
 
 #[test]
 fn bad_ranges_are_refused() {
-    for spec in ["10:0:5", "0:10", "0:10:1", "a:10:5", "0:nan:5"] {
+    // The last: more angles than memory holds (an abort before it was refused).
+    for spec in [
+        "10:0:5",
+        "0:10",
+        "0:10:1",
+        "a:10:5",
+        "0:nan:5",
+        "0:10:100000000000",
+    ] {
         let parsed = tunnel::parse_spaced("--aoa", spec);
         let refused = match parsed {
             Err(_) => true,
@@ -315,6 +323,7 @@ fn bad_ranges_are_refused() {
         (f64::NAN, (-20.0, 20.0, 3)),
         (5.0, (20.0, -20.0, 3)),
         (5.0, (0.0, 10.0, 1)),
+        (5.0, (0.0, 10.0, 100_000_000_000)),
     ] {
         let refused = tunnel::run(&TunnelOptions {
             scene: PathBuf::from(BENCH),

@@ -163,6 +163,12 @@ fn spaced(flag: &str, (lo, hi, n): (f64, f64, usize)) -> Result<Vec<f64>, Error>
             "{flag} {lo}:{hi}:{n}: needs a first value below the last and at least 2 points"
         )));
     }
+    if n > super::sweep::MAX_RUNS {
+        return Err(Error::Usage(format!(
+            "{flag} {lo}:{hi}:{n}: more than the {} points a command plans",
+            super::sweep::MAX_RUNS
+        )));
+    }
     Ok((0..n)
         .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
         .collect())
