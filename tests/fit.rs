@@ -232,7 +232,7 @@ fn bad_input_exits_2_names_the_culprit_and_writes_nothing() {
     let trial = synthetic_trial(&dir.join("trials"), "undulating", 0.1, &[]);
     let trial = trial.display().to_string();
     let out = dir.join("out");
-    let cases: [(&[&str], &str); 8] = [
+    let cases: [(&[&str], &str); 10] = [
         (&["--param", "wing.no_such_key=1:2"], "no_such_key"),
         (&["--param", "aero.lift_scale=0.5:0.5"], "empty or inverted"),
         (&["--param", "aero.lift_scale=0.8:0.3"], "empty or inverted"),
@@ -261,6 +261,19 @@ fn bad_input_exits_2_names_the_culprit_and_writes_nothing() {
         // A bound outside what the scene accepts, found at the box's corner before a run.
         (&["--param", "aero.lift_scale=-1:0.8"], "aero.lift_scale"),
         (&["--param", "abdomen.config=1:2"], "abdomen.config"),
+        (
+            &["--param", "aero.lift_scale=0.3:0.8", "--max-evals", "1"],
+            "--max-evals 1",
+        ),
+        (
+            &[
+                "--param",
+                "aero.lift_scale=0.3:0.8",
+                "--max-evals",
+                "18446744073709551615",
+            ],
+            "at most 1000000",
+        ),
     ];
     for (extra, culprit) in cases {
         let mut args = vec!["fit", SCENE, "--mocap", &trial, "--scene-release"];

@@ -601,8 +601,12 @@ pub fn run(opts: &FitOptions, command: &str) -> Result<FitReport, Error> {
             "give at least one trial: --mocap TRIAL.csv".into(),
         ));
     }
-    if opts.max_evals < 2 {
-        return Err(Error::Usage("--max-evals: at least 2".into()));
+    if !(2..=super::sweep::MAX_RUNS).contains(&opts.max_evals) {
+        return Err(Error::Usage(format!(
+            "--max-evals {}: at least 2 and at most {}",
+            opts.max_evals,
+            super::sweep::MAX_RUNS
+        )));
     }
     validate::check_hold(opts.hold_pitch, opts.scene_release)?;
     if opts.leave_one_out && opts.mocap.len() < 2 {
