@@ -134,6 +134,20 @@ fn a_bad_scene_writes_nothing() {
     assert_eq!(r.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&r.stderr).contains("both named"));
     assert!(!out.exists());
+    // A clamped bench has no trial's let-go to fly from.
+    let r = brb_command()
+        .args([
+            "compare",
+            "scenes/bench-fixed.toml",
+            "--mocap",
+            "assets/mocap",
+        ])
+        .args(["--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("a clamped bench scene does not fly"));
+    assert!(!out.exists());
 }
 
 /// The release ensemble: every scene flown from every release, the statistics those runs'

@@ -100,6 +100,9 @@ pub fn run(opts: &CompareOptions) -> Result<(Comparison, Vec<RunOutput>), Error>
     let mut scene_sets = vec![opts.sets.clone(); models.len()];
     let trials = match &opts.trials {
         Some(dir) => {
+            for (scene, m) in opts.scenes.iter().zip(&models) {
+                cli::check_flies(scene, m, "compare --mocap")?;
+            }
             let trials = read_trials(opts, dir, &models)?;
             for (((m, scene), (trial, sets)), own) in models
                 .iter_mut()

@@ -660,12 +660,7 @@ pub fn run(opts: &FitOptions, command: &str) -> Result<FitReport, Error> {
             for point in &scorer.points {
                 let sets = scorer.sets(t, point, &corner);
                 let model = cli::load_model(&opts.scene, &sets, opts.duration)?;
-                if model.fuselage.clamped {
-                    return Err(Error::Usage(format!(
-                        "{}: a clamped bench scene does not fly; fit needs `fuselage.clamped = false`",
-                        opts.scene.display()
-                    )));
-                }
+                cli::check_flies(&opts.scene, &model, "fit")?;
             }
         }
     }

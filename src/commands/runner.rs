@@ -40,6 +40,18 @@ pub fn load_model(path: &Path, sets: &[String], duration: Option<f64>) -> Result
     Ok(scene::compile(&loaded)?)
 }
 
+/// A command that flies its scene from a trial (`what`: validate, fit, compare --mocap)
+/// refuses a clamped bench, which does not fly.
+pub fn check_flies(path: &Path, model: &Model, what: &str) -> Result<(), Error> {
+    if model.fuselage.clamped {
+        return Err(Error::Usage(format!(
+            "{}: a clamped bench scene does not fly; {what} needs `fuselage.clamped = false`",
+            path.display()
+        )));
+    }
+    Ok(())
+}
+
 /// Scenes that share a name would write the same files: refused before anything runs.
 pub fn check_names_differ(paths: &[PathBuf], models: &[Model]) -> Result<(), Error> {
     for (i, m) in models.iter().enumerate() {

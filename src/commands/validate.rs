@@ -390,12 +390,7 @@ pub fn run(opts: &ValidateOptions) -> Result<Validation, Error> {
     check_hold(opts.hold_pitch, opts.scene_release)?;
     let (release, sets) = release(&opts.mocap, &whole, &opts.sets, opts.scene_release)?;
     let mut model = cli::load_model(&opts.scene, &sets, opts.duration)?;
-    if model.fuselage.clamped {
-        return Err(Error::Usage(format!(
-            "{}: a clamped bench scene does not fly; validate needs `fuselage.clamped = false`",
-            opts.scene.display()
-        )));
-    }
+    cli::check_flies(&opts.scene, &model, "validate")?;
     let (measured, hold) = measured_from(&whole, &release, opts.hold_pitch);
     model.flight.pitch_hold = hold;
     let result = cli::run_recorded(
