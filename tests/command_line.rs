@@ -130,3 +130,25 @@ fn a_viewer_that_is_not_there_is_refused_at_once() {
     assert!(stderr.contains(&format!("no viewer at {addr}")), "{stderr}");
     assert!(!out.exists(), "wrote {}", out.display());
 }
+
+/// The real-time factor is the time simulated over the wall time, the hand's throw before the
+/// let-go included: the flight's clock (`sim_time_s`) starts at the let-go, and leaving the
+/// throw out understated a flight second's speed by a fifth.
+#[test]
+fn the_real_time_factor_counts_the_throw() {
+    let out = common::temp_dir("cli-rtf");
+    for (scene, before_let_go) in [
+        ("scenes/flight-undulating.toml", 0.2),
+        ("scenes/bench-fixed.toml", 0.0),
+    ] {
+        let m = common::run_json(scene, "0.05", &[], &out, false);
+        let f = |k: &str| m[k].as_f64().unwrap();
+        let simulated = f("real_time_factor") * f("wall_s");
+        let want = f("sim_time_s") + before_let_go;
+        assert!(
+            (simulated - want).abs() <= 1e-9 * want,
+            "{scene}: {simulated} s simulated by the factor, {want} s run"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}

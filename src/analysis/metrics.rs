@@ -64,7 +64,7 @@ pub struct Metrics {
     pub steps: usize,
     pub sim_time_s: f64,
     pub wall_s: f64,
-    /// Simulated seconds per wall-clock second.
+    /// Simulated seconds per wall-clock second, the hand's throw before the let-go included.
     pub real_time_factor: f64,
 }
 
@@ -248,7 +248,7 @@ pub fn bench(model: &Model, run: &Run, window: f64, wall_s: f64) -> Metrics {
         steps,
         sim_time_s: last.t,
         wall_s,
-        real_time_factor: last.t / wall_s.max(1e-12),
+        real_time_factor: (last.t + run.thrown_s) / wall_s.max(1e-12),
     };
     if let Some(stall) = stall(&tail) {
         for v in [

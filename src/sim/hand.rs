@@ -113,9 +113,10 @@ impl Throw {
 }
 
 /// The energy account of a throw, taken at the let-go, J: the change of the robot's
-/// mechanical energy over it and the work that made it.
+/// mechanical energy over it and the work that made it; and how long it lasted, s.
 #[derive(Debug, Clone, Copy)]
 pub struct Thrown {
     pub energy_change: f64,
     pub work: Work,
+    pub duration: f64,
 }

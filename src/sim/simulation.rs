@@ -150,6 +150,7 @@ impl<'m> Simulation<'m> {
             sim.thrown = Some(Thrown {
                 energy_change: sim.sample().mechanical_energy() - energy0,
                 work: sim.work,
+                duration: -t0,
             });
         }
         sim.let_go();
@@ -459,6 +460,9 @@ pub struct Run {
     pub steps: usize,
     /// How a free flight ended (none on the bench, or if the duration ran out first).
     pub end: Option<FlightEnd>,
+    /// The time simulated before the let-go (the hand's throw, its `steps` included), s: the
+    /// samples' clock starts at the let-go and leaves it out.
+    pub thrown_s: f64,
 }
 
 /// Runs a model for its whole duration, sampling at `model.sim.sample_every` largest steps.
@@ -507,6 +511,7 @@ impl Simulation<'_> {
             extrema: self.extrema,
             steps: self.steps,
             end: self.end,
+            thrown_s: self.thrown.map_or(0.0, |t| t.duration),
         }
     }
 }
