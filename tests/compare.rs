@@ -104,50 +104,32 @@ fn one_job_and_two_jobs_write_the_same_bytes() {
 #[test]
 fn a_bad_scene_writes_nothing() {
     let out = tmp("bad");
-    let r = brb_command()
-        .args([
-            "compare",
-            SCENES[0],
-            "scenes/no-such-scene.toml",
-            "--duration",
-            "0.05",
-        ])
-        .args(["--out", out.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert_eq!(
-        r.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&r.stderr)
-    );
-    assert!(!out.exists());
-    let r = compare(&out, &["--jobs", "0"]);
-    assert_eq!(r.status.code(), Some(2));
-    assert!(!out.exists());
-    // The same scene twice would overwrite its own outputs.
-    let r = brb_command()
-        .args(["compare", SCENES[0], SCENES[0], "--duration", "0.05"])
-        .args(["--out", out.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert_eq!(r.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&r.stderr).contains("both named"));
-    assert!(!out.exists());
-    // A clamped bench has no trial's let-go to fly from.
-    let r = brb_command()
-        .args([
-            "compare",
-            "scenes/bench-fixed.toml",
-            "--mocap",
-            "assets/mocap",
-        ])
-        .args(["--out", out.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert_eq!(r.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&r.stderr).contains("a clamped bench scene does not fly"));
-    assert!(!out.exists());
+    let cases: [(&[&str], &str); 4] = [
+        (
+            &[SCENES[0], "scenes/no-such-scene.toml", "--duration", "0.05"],
+            "no-such-scene.toml",
+        ),
+        (&[SCENES[0], "--jobs", "0"], "--jobs 0"),
+        // The same scene twice would overwrite its own outputs.
+        (&[SCENES[0], SCENES[0], "--duration", "0.05"], "both named"),
+        // A clamped bench has no trial's let-go to fly from.
+        (
+            &["scenes/bench-fixed.toml", "--mocap", "assets/mocap"],
+            "a clamped bench scene does not fly",
+        ),
+    ];
+    for (args, says) in cases {
+        let r = brb_command()
+            .arg("compare")
+            .args(args)
+            .args(["--out", out.to_str().unwrap()])
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(says), "{args:?}: `{says}` not in {stderr}");
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
+    }
 }
 
 /// The release ensemble: every scene flown from every release, the statistics those runs'
