@@ -418,6 +418,72 @@ fn bad_merges_exit_2_naming_the_problem_and_write_nothing() {
 /// A sweep killed with SIGKILL part-way, then `--resume`d, writes the same `sweep.csv` bytes
 /// as the sweep run through, running only what its journal lacked; the same for a shard. A
 /// journal of another sweep is refused.
+/// Starts `brb sweep --out OUT ARGS`, kills it with SIGKILL once its journal holds `runs`
+/// runs, and checks that it had not finished.
+fn kill_after_runs(out: &Path, args: &[&str], journal: &Path, runs: usize) {
+    let mut child = common::brb_command()
+        .args(["sweep", "--out", out.to_str().unwrap()])
+        .args(args)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    // A header line, then one line a run.
+    loop {
+        let lines = std::fs::read_to_string(journal).map_or(0, |t| t.lines().count());
+        if lines > runs || t0.elapsed().as_secs() > 60 {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    let status = child.wait().unwrap();
+    assert!(
+        !status.success(),
+        "{args:?}: the sweep ended before it was killed"
+    );
+}
+
+/// A scene edited between the kill and the resume (here its include, the robot file) is
+/// another sweep: resumed, its table would hold rows of two different robots.
+#[test]
+fn a_resume_after_the_scene_changed_is_refused() {
+    let dir = fresh("edited");
+    let scenes = dir.join("scenes");
+    std::fs::create_dir_all(&scenes).unwrap();
+    for f in ["brb.toml", "bench-fixed.toml"] {
+        std::fs::copy(Path::new("scenes").join(f), scenes.join(f)).unwrap();
+    }
+    let scene = scenes.join("bench-fixed.toml");
+    let scene = scene.to_str().unwrap();
+    let args = [
+        scene,
+        "--vary",
+        "abdomen.m2_g=0.5:3:16",
+        "--duration",
+        "0.04",
+        "--jobs",
+        "1",
+    ];
+    let out = dir.join("out");
+    let journal = out.join("sweep.journal");
+    kill_after_runs(&out, &args, &journal, 1);
+    let robot = scenes.join("brb.toml");
+    let text = read(&robot);
+    assert!(text.contains("d5_mm = 80.0"));
+    std::fs::write(&robot, text.replace("d5_mm = 80.0", "d5_mm = 81.0")).unwrap();
+    let mut resume = vec!["sweep", "--out", out.to_str().unwrap()];
+    resume.extend(args);
+    resume.push("--resume");
+    let o = brb(&resume);
+    let stderr = common::stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("belongs to another sweep"), "{stderr}");
+    assert!(!out.join("sweep.csv").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn a_killed_sweep_resumes_to_the_same_bytes() {
     // Sixteen runs of 40 ms each, one at a time: long enough to be killed in the middle.
@@ -445,29 +511,10 @@ fn a_killed_sweep_resumes_to_the_same_bytes() {
         sweep(&through, &all);
 
         let killed = fresh(&format!("killed-{tag}"));
-        let mut child = common::brb_command()
-            .args(["sweep", "--out", killed.to_str().unwrap(), BENCH])
-            .args(&args)
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::null())
-            .spawn()
-            .unwrap();
         let journal = killed.join(format!("{stem}.journal"));
-        let t0 = std::time::Instant::now();
-        // Killed once three runs are in (a header line and three rows).
-        loop {
-            let lines = std::fs::read_to_string(&journal).map_or(0, |t| t.lines().count());
-            if lines >= 4 || t0.elapsed().as_secs() > 60 {
-                break;
-            }
-            std::thread::sleep(std::time::Duration::from_millis(5));
-        }
-        child.kill().unwrap();
-        let status = child.wait().unwrap();
-        assert!(
-            !status.success(),
-            "{tag}: the sweep ended before it was killed"
-        );
+        let mut sweep_args = vec![BENCH];
+        sweep_args.extend(&args);
+        kill_after_runs(&killed, &sweep_args, &journal, 3);
         assert!(!killed.join(format!("{stem}.csv")).exists(), "{tag}");
         let kept = read(&journal).lines().count() - 1;
         assert!(kept >= 3, "{tag}: {kept} runs journaled");

@@ -248,7 +248,7 @@ pub fn bench(model: &Model, run: &Run, window: f64, wall_s: f64) -> Metrics {
         steps,
         sim_time_s: last.t,
         wall_s,
-        real_time_factor: (last.t + run.thrown_s) / wall_s.max(1e-12),
+        real_time_factor: run.simulated_s() / wall_s.max(1e-12),
     };
     if let Some(stall) = stall(&tail) {
         for v in [

@@ -265,6 +265,8 @@ pub(crate) struct Outcome {
     pub(crate) metrics: Result<Metrics, String>,
     steps: usize,
     sim_time_s: f64,
+    /// [`sim::Run::simulated_s`]: the throw before the let-go too.
+    simulated_s: f64,
     wall_s: f64,
 }
 
@@ -337,17 +339,29 @@ pub fn run(opts: &SweepOptions) -> Result<SweepReport, Error> {
                 o.steps.to_string(),
                 o.sim_time_s.to_string(),
                 o.wall_s.to_string(),
-                (o.sim_time_s / o.wall_s.max(1e-12)).to_string(),
+                (o.simulated_s / o.wall_s.max(1e-12)).to_string(),
             ],
         }
     };
 
     // Each finished run's row goes to the journal as it completes; a resumed sweep runs only
     // what the journal lacks.
+    // The scene's content as well as its path: a scene or an include edited between the kill
+    // and the resume would mix two models' rows in one table. Its compiled first point stands
+    // for it (the varied values are in the identity themselves).
+    let scene = {
+        use sha2::Digest;
+        let digest = sha2::Sha256::digest(format!("{:?}", load(0)?).as_bytes());
+        digest
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect::<String>()
+    };
     let identity = format!(
         "{:?}",
         (
             &opts.scene,
+            scene,
             &opts.axes,
             opts.trials,
             opts.seed,
@@ -435,7 +449,7 @@ impl Journal {
                 let named: Option<String> = serde_json::from_str(head.trim_end()).ok();
                 if named.as_deref() != Some(identity) {
                     return Err(Error::Usage(format!(
-                        "{}: the journal belongs to another sweep (other scene, values, overrides or shard): resume that sweep, or drop --resume to start this one afresh",
+                        "{}: the journal belongs to another sweep (other scene or scene content, values, overrides or shard): resume that sweep, or drop --resume to start this one afresh",
                         path.display()
                     )));
                 }
@@ -519,6 +533,7 @@ fn failed(run: usize, e: Error) -> Outcome {
         metrics: Err(e.to_string()),
         steps: 0,
         sim_time_s: 0.0,
+        simulated_s: 0.0,
         wall_s: 0.0,
     }
 }
@@ -527,8 +542,12 @@ pub(crate) fn run_one(run: usize, model: &Model) -> Outcome {
     let t0 = Instant::now();
     let result = sim::run(model);
     let wall_s = t0.elapsed().as_secs_f64();
-    let (steps, sim_time_s) = match &result {
-        Ok(r) | Err((r, _)) => (r.steps, r.samples.last().map_or(0.0, |s| s.t)),
+    let (steps, sim_time_s, simulated_s) = match &result {
+        Ok(r) | Err((r, _)) => (
+            r.steps,
+            r.samples.last().map_or(0.0, |s| s.t),
+            r.simulated_s(),
+        ),
     };
     Outcome {
         run,
@@ -537,6 +556,7 @@ pub(crate) fn run_one(run: usize, model: &Model) -> Outcome {
             .map_err(|(_, e)| e.to_string()),
         steps,
         sim_time_s,
+        simulated_s,
         wall_s,
     }
 }

@@ -504,6 +504,13 @@ pub fn run_observed(
     Ok(sim.into_run(samples))
 }
 
+impl Run {
+    /// The time simulated, s: from the let-go to the last sample, and the throw before it.
+    pub fn simulated_s(&self) -> f64 {
+        self.samples.last().map_or(0.0, |s| s.t) + self.thrown_s
+    }
+}
+
 impl Simulation<'_> {
     fn into_run(self, samples: Vec<Sample>) -> Run {
         Run {
