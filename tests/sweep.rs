@@ -418,6 +418,16 @@ fn bad_merges_exit_2_naming_the_problem_and_write_nothing() {
 /// A sweep killed with SIGKILL part-way, then `--resume`d, writes the same `sweep.csv` bytes
 /// as the sweep run through, running only what its journal lacked; the same for a shard. A
 /// journal of another sweep is refused.
+/// Sixteen runs of 40 ms each, one at a time: long enough to be killed in the middle.
+const KILLABLE: [&str; 6] = [
+    "--vary",
+    "abdomen.m2_g=0.5:3:16",
+    "--duration",
+    "0.04",
+    "--jobs",
+    "1",
+];
+
 /// Starts `brb sweep --out OUT ARGS`, kills it with SIGKILL once its journal holds `runs`
 /// runs, and checks that it had not finished.
 fn kill_after_runs(out: &Path, args: &[&str], journal: &Path, runs: usize) {
@@ -456,16 +466,8 @@ fn a_resume_after_the_scene_changed_is_refused() {
         std::fs::copy(Path::new("scenes").join(f), scenes.join(f)).unwrap();
     }
     let scene = scenes.join("bench-fixed.toml");
-    let scene = scene.to_str().unwrap();
-    let args = [
-        scene,
-        "--vary",
-        "abdomen.m2_g=0.5:3:16",
-        "--duration",
-        "0.04",
-        "--jobs",
-        "1",
-    ];
+    let mut args = vec![scene.to_str().unwrap()];
+    args.extend(KILLABLE);
     let out = dir.join("out");
     let journal = out.join("sweep.journal");
     kill_after_runs(&out, &args, &journal, 1);
@@ -474,7 +476,7 @@ fn a_resume_after_the_scene_changed_is_refused() {
     assert!(text.contains("d5_mm = 80.0"));
     std::fs::write(&robot, text.replace("d5_mm = 80.0", "d5_mm = 81.0")).unwrap();
     let mut resume = vec!["sweep", "--out", out.to_str().unwrap()];
-    resume.extend(args);
+    resume.extend(&args);
     resume.push("--resume");
     let o = brb(&resume);
     let stderr = common::stderr(&o);
@@ -486,15 +488,7 @@ fn a_resume_after_the_scene_changed_is_refused() {
 
 #[test]
 fn a_killed_sweep_resumes_to_the_same_bytes() {
-    // Sixteen runs of 40 ms each, one at a time: long enough to be killed in the middle.
-    let args = [
-        "--vary",
-        "abdomen.m2_g=0.5:3:16",
-        "--duration",
-        "0.04",
-        "--jobs",
-        "1",
-    ];
+    let args = KILLABLE;
     for shard in [None, Some("2/3")] {
         let tag = shard.map_or("whole".to_string(), |s| s.replace('/', "of"));
         let mut args = args.to_vec();
