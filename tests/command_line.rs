@@ -50,6 +50,11 @@ fn a_negative_number_is_refused_by_name() {
             vec!["tunnel", "scenes/flight-undulating.toml", "--speed", "-3"],
             "--speed -3: must be a speed of 0 m/s or more",
         ),
+        // An extreme one as the scene's values show it, not as three hundred digits.
+        (
+            vec!["run", "scenes/bench-fixed.toml", "--duration=-1e-300"],
+            "--duration -1e-300: must be a positive number of seconds",
+        ),
         (
             vec![
                 "tunnel",

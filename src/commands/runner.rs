@@ -31,7 +31,8 @@ pub fn load_model(path: &Path, sets: &[String], duration: Option<f64>) -> Result
     if let Some(d) = duration {
         if !(d.is_finite() && d > 0.0) {
             return Err(Error::Usage(format!(
-                "--duration {d}: must be a positive number of seconds"
+                "--duration {}: must be a positive number of seconds",
+                scene::Num(d)
             )));
         }
         sets.push(format!("sim.duration_s={d}"));

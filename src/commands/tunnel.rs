@@ -14,6 +14,7 @@ use super::runner as cli;
 use crate::model::{Model, Strip};
 use crate::output::write_atomic;
 use crate::rapier::prelude::*;
+use crate::scene::Num;
 use crate::sim::{aero, probe, Run, Sample, Simulation};
 use crate::world::World;
 use rayon::prelude::*;
@@ -193,13 +194,13 @@ pub fn run(opts: &TunnelOptions) -> Result<Tunnel, Error> {
     if !(opts.speed.is_finite() && opts.speed >= 0.0) {
         return Err(Error::Usage(format!(
             "--speed {}: must be a speed of 0 m/s or more",
-            opts.speed
+            Num(opts.speed)
         )));
     }
     if !(0.0..1.0).contains(&opts.settle) {
         return Err(Error::Usage(format!(
             "--settle {}: must be a share of the duration in [0, 1)",
-            opts.settle
+            Num(opts.settle)
         )));
     }
     cli::check_jobs(opts.jobs)?;

@@ -2,6 +2,22 @@
 
 use std::path::{Path, PathBuf};
 
+/// A number as an error message shows it: plain where that is short, in exponent form where a
+/// plain form would run to dozens of digits (`1e-300`, not three hundred zeros). For the
+/// scene's values and the command line's alike.
+pub struct Num(pub f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let v = self.0;
+        if v == 0.0 || !v.is_finite() || (1e-4..1e12).contains(&v.abs()) {
+            write!(f, "{v}")
+        } else {
+            write!(f, "{v:e}")
+        }
+    }
+}
+
 /// Everything that can be wrong with a scene. Each variant says where and why.
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {

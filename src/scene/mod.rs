@@ -18,7 +18,7 @@ pub(crate) mod loaded;
 pub(crate) mod validate;
 
 pub use compile::compile;
-pub use error::SceneError;
+pub use error::{Num, SceneError};
 pub use format::Scene;
 pub use load::{from_str, load};
 pub use loaded::LoadedScene;

@@ -1,6 +1,6 @@
 //! Physical validation: everything a well-formed scene file can still get wrong.
 
-use super::error::SceneError;
+use super::error::{Num, SceneError};
 use super::loaded::LoadedScene;
 use crate::model::{linkage, AeroModel, AoaMode};
 use std::collections::HashSet;
@@ -11,21 +11,6 @@ pub const MAX_DURATION_S: f64 = 3600.0;
 pub const MAX_SAMPLES: f64 = 2e6;
 /// Most 3D frames a recording may hold (about 1.3 kB each in memory with 20 strips a wing).
 pub const MAX_FRAMES: f64 = 2e5;
-
-/// A number as an error message shows it: plain where that is short, in exponent form where a
-/// plain form would run to dozens of digits (`1e-300`, not three hundred zeros).
-struct Num(f64);
-
-impl std::fmt::Display for Num {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let v = self.0;
-        if v == 0.0 || !v.is_finite() || (1e-4..1e12).contains(&v.abs()) {
-            write!(f, "{v}")
-        } else {
-            write!(f, "{v:e}")
-        }
-    }
-}
 
 /// A scene name is used for file names under `--out`: no separators, no leading dot.
 fn name_ok(name: &str) -> bool {
