@@ -43,7 +43,9 @@ struct RunsArgs {
     #[arg(long)]
     jobs: Option<usize>,
     /// Simulated time per run, s (overrides sim.duration_s).
-    #[arg(long, allow_negative_numbers = true)]
+    // Hyphen values, not clap's negative numbers, which take `-1e-300` for a flag: a number
+    // out of range then gets brb's own error, naming the flag (as --speed and --settle do).
+    #[arg(long, allow_hyphen_values = true)]
     duration: Option<f64>,
     /// Override a scene value in every run: `--set abdomen.m2_g=2.0`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -135,7 +137,7 @@ enum Command {
         #[arg(long, default_value = "out")]
         out: PathBuf,
         /// Simulated time, s (overrides sim.duration_s).
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_hyphen_values = true)]
         duration: Option<f64>,
         /// Override a scene value in every scene: `--set abdomen.m2_g=2.0`.
         #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -246,7 +248,7 @@ enum Command {
         #[arg(long)]
         json: bool,
         /// Simulated time, s (overrides sim.duration_s).
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_hyphen_values = true)]
         duration: Option<f64>,
         /// Override a scene value: `--set abdomen.m2_g=2.0`.
         #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -270,13 +272,13 @@ enum Command {
         /// A free-flight scene (flown clamped).
         scene: PathBuf,
         /// Air speed, m/s.
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_hyphen_values = true)]
         speed: f64,
         /// Angles of attack, deg: FIRST:LAST:N.
         #[arg(long, default_value = "-10:40:6", allow_hyphen_values = true)]
         aoa: String,
         /// Averages start at the first stroke maximum after this share of the duration.
-        #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+        #[arg(long, default_value_t = 0.5, allow_hyphen_values = true)]
         settle: f64,
         /// Also write DIR/tunnel.{csv,json}.
         #[arg(long)]

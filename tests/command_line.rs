@@ -55,6 +55,18 @@ fn a_negative_number_is_refused_by_name() {
             vec!["run", "scenes/bench-fixed.toml", "--duration=-1e-300"],
             "--duration -1e-300: must be a positive number of seconds",
         ),
+        // The same with a space: clap's own test for a negative number refuses an exponent's
+        // minus sign, and read it as the flag -1.
+        (
+            vec!["run", "scenes/bench-fixed.toml", "--duration", "-1e-300"],
+            "--duration -1e-300: must be a positive number of seconds",
+        ),
+        // Past the scene's range: the error names the flag the value came from, and the
+        // value as it was written.
+        (
+            vec!["run", "scenes/bench-fixed.toml", "--duration", "1e300"],
+            "--duration: key `sim.duration_s`: must lie in (0, 3600] s, got 1e300",
+        ),
         (
             vec![
                 "tunnel",

@@ -259,7 +259,11 @@ fn bad_input_exits_2_names_the_culprit_and_writes_nothing() {
             "none-such.csv",
         ),
         // A bound outside what the scene accepts, found at the box's corner before a run.
-        (&["--param", "aero.lift_scale=-1:0.8"], "aero.lift_scale"),
+        // The error names the --param corner, not the `--set` it reaches the scene as.
+        (
+            &["--param", "aero.lift_scale=-1:0.8"],
+            "fit at the box's corner (aero.lift_scale=-1)",
+        ),
         (&["--param", "abdomen.config=1:2"], "abdomen.config"),
         (
             &["--param", "aero.lift_scale=0.3:0.8", "--max-evals", "1"],

@@ -119,6 +119,13 @@ fn errors_name_file_key_and_reason() {
             &["abdomen.m2_g=heavy"],
             &["abdomen.m2_g", "invalid type"],
         ),
+        // An integer too long for TOML is still a number: its range is what is wrong.
+        (
+            "setlong.toml",
+            "",
+            &["sim.dt_s=100000000000000000000000000"],
+            &["--set", "sim.dt_s", "1e26 s is not a usable step"],
+        ),
         (
             "syntax.toml",
             "[abdomen\n",

@@ -279,13 +279,16 @@ impl Scorer<'_> {
     fn sets(&self, target: &Target, point: &[String], x: &[f64]) -> Vec<String> {
         let mut sets = target.sets.clone();
         sets.extend(point.iter().cloned());
-        sets.extend(
-            self.params
-                .iter()
-                .zip(x)
-                .map(|(p, v)| format!("{}={}", p.key, toml_value(*v))),
-        );
+        sets.extend(self.assignments(x));
         sets
+    }
+
+    /// The candidate `x` as `key=value` overrides, one per `--param`.
+    fn assignments(&self, x: &[f64]) -> Vec<String> {
+        let params = self.params.iter().zip(x);
+        params
+            .map(|(p, v)| format!("{}={}", p.key, toml_value(*v)))
+            .collect()
     }
 
     /// The candidate `x` flown for each target at each point: its terms, and the first
@@ -659,7 +662,13 @@ pub fn run(opts: &FitOptions, command: &str) -> Result<FitReport, Error> {
         ] {
             for point in &scorer.points {
                 let sets = scorer.sets(t, point, &corner);
-                let model = cli::load_model(&opts.scene, &sets, opts.duration)?;
+                // The generated values reach the scene as `--set`s: the error says which
+                // corner of the --param box (and which averaged point) they came from.
+                let model = cli::load_model(&opts.scene, &sets, opts.duration).map_err(|e| {
+                    let mut at = point.clone();
+                    at.extend(scorer.assignments(&corner));
+                    Error::Usage(format!("fit at the box's corner ({}): {e}", at.join(", ")))
+                })?;
                 cli::check_flies(&opts.scene, &model, "fit")?;
             }
         }

@@ -27,7 +27,7 @@ pub fn thread_pool(jobs: Option<usize>) -> Result<rayon::ThreadPool, Error> {
 
 /// Loads and compiles a scene with `--set` overrides and an optional duration.
 pub fn load_model(path: &Path, sets: &[String], duration: Option<f64>) -> Result<Model, Error> {
-    let mut sets = sets.to_vec();
+    let mut flags = Vec::new();
     if let Some(d) = duration {
         if !(d.is_finite() && d > 0.0) {
             return Err(Error::Usage(format!(
@@ -35,9 +35,10 @@ pub fn load_model(path: &Path, sets: &[String], duration: Option<f64>) -> Result
                 scene::Num(d)
             )));
         }
-        sets.push(format!("sim.duration_s={d}"));
+        // Debug writes every f64 as a TOML float (1e300, not three hundred digits).
+        flags.push(("--duration", format!("sim.duration_s={d:?}")));
     }
-    let loaded = scene::load(path, &sets)?;
+    let loaded = scene::load_with(path, sets, &flags)?;
     Ok(scene::compile(&loaded)?)
 }
 

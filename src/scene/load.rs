@@ -23,11 +23,25 @@ use toml::{Table, Value};
 
 /// Loads `path` with its includes, applies `sets` (`key.path=value`) and validates.
 pub fn load(path: &Path, sets: &[String]) -> Result<LoadedScene, SceneError> {
+    load_with(path, sets, &[])
+}
+
+/// [`load`], then a command line flag's own overrides on top of `sets`: each `(flag,
+/// key.path=value)` is applied as a `--set` is, and an error in it names the flag
+/// (`--duration: key sim.duration_s: ...`).
+pub fn load_with(
+    path: &Path,
+    sets: &[String],
+    flags: &[(&str, String)],
+) -> Result<LoadedScene, SceneError> {
     let mut origins = BTreeMap::new();
     let mut table = load_layers(path, &mut Vec::new(), &mut origins)?;
     let set_file = PathBuf::from("--set");
     for set in sets {
         apply_set(&mut table, set, &set_file, &mut origins)?;
+    }
+    for (flag, set) in flags {
+        apply_set(&mut table, set, Path::new(flag), &mut origins)?;
     }
     let scene = deserialize(table, path, &origins)?;
     let loaded = LoadedScene {
@@ -218,11 +232,15 @@ fn apply_set(
         });
     };
     let key = key.trim();
-    // A bare word that is not TOML (`config=fixed`) is taken as a string.
+    // A bare word that is not TOML (`config=fixed`) is taken as a string; an integer too long
+    // for TOML's 64 bits is still a number, so that its key's range check reports it.
     let value = toml::from_str::<Table>(&format!("v = {raw}"))
         .ok()
         .and_then(|mut t| t.remove("v"))
-        .unwrap_or_else(|| Value::String(raw.trim().to_string()));
+        .unwrap_or_else(|| match raw.trim().parse::<f64>() {
+            Ok(x) => Value::Float(x),
+            Err(_) => Value::String(raw.trim().to_string()),
+        });
     let parts: Vec<&str> = key.split('.').collect();
     let mut cursor = &mut *table;
     for (i, part) in parts.iter().enumerate() {

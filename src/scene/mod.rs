@@ -20,6 +20,6 @@ pub(crate) mod validate;
 pub use compile::compile;
 pub use error::{Num, SceneError};
 pub use format::Scene;
-pub use load::{from_str, load};
+pub use load::{from_str, load, load_with};
 pub use loaded::LoadedScene;
 pub use validate::{MAX_DURATION_S, MAX_FRAMES, MAX_SAMPLES};
