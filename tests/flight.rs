@@ -707,3 +707,48 @@ fn the_beat_read_off_the_pitch_is_the_cranks() {
         }
     }
 }
+
+/// A throw that lets go with the wings at the top of their stroke, the crank at a dead
+/// centre and the loops' drift at its 20 um peak (the fixed robot from the undulating trial's
+/// let-go, the throw started at crank 270 deg). The throw used to end on a sliver of a step
+/// (2.3 us), after which the steps grew from it, and in those few-microsecond steps rapier
+/// closed the drift at drift / dt: the kinetic energy went from 0.018 J to 0.054 J within
+/// 33 us (+82 % in the first step) and the energy watch stopped the flight. The last two
+/// steps of a throw are now equal: over the first 50 ms no step changes the kinetic energy
+/// by more than 1 %, and the energy balance holds (the watch passes).
+#[test]
+fn a_let_go_at_a_dead_centre_throws_no_energy_into_the_mechanism() {
+    let sets = [
+        "flight.release_height_m=1.932",
+        "flight.release_speed_m_s=1.697",
+        "flight.release_climb_m_s=0.167",
+        "flight.release_pitch_deg=-29.087",
+        "flight.release_pitch_rate_deg_s=-40.08",
+        "crank.start_deg=270",
+    ];
+    let m = model("scenes/flight-fixed.toml", &sets);
+    let mut sim = brb::sim::Simulation::new(&m).unwrap();
+    let start = sim.sample();
+    // The state this test is about: the wings within 0.1 deg of their top stroke.
+    assert!(
+        (start.theta_a[0].to_degrees() - 49.9).abs() < 0.1,
+        "{:?}",
+        start.theta_a
+    );
+    let (mut most, mut before) = (0.0f64, start.kinetic);
+    while sim.t < 0.05 {
+        sim.step().unwrap_or_else(|e| panic!("{e}"));
+        let now = sim.sample().kinetic;
+        most = most.max((now / before - 1.0).abs());
+        before = now;
+    }
+    println!(
+        "largest change of kinetic energy in a step: {:.3} %",
+        100.0 * most
+    );
+    assert!(
+        most < 0.01,
+        "a step changed the kinetic energy by {:.1} %",
+        100.0 * most
+    );
+}

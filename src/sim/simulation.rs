@@ -284,8 +284,8 @@ impl<'m> Simulation<'m> {
     /// `max_crank_step` of crank turn, predicted from its rate and its acceleration over the
     /// last step (at the first, the band's torque on the crank alone); with
     /// [`StepRule::CrankError`], also at most `max_crank_error` of the crank angle's local
-    /// error; and at most [`MAX_STEP_GROWTH`] times the last step. The last step ends the run
-    /// on time, taking in a sliver shorter than the shortest step.
+    /// error; and at most [`MAX_STEP_GROWTH`] times the last step. The run and the throw end on
+    /// time, their last two steps equal where one more whole step would overshoot.
     fn step_size(&self, crank_rate: f64) -> f64 {
         let m = self.model;
         let shortest = m.sim.dt * 1e-3;
@@ -313,15 +313,21 @@ impl<'m> Simulation<'m> {
         if self.steps > 0 {
             dt = dt.min(MAX_STEP_GROWTH * self.last_dt);
         }
-        // The throw ends on the let-go, the run on its duration.
+        // The throw ends on the let-go, the run on its duration. Within two steps of either,
+        // the time left is split into two equal steps: a sliver of a step would make rapier
+        // close the loops' drift within it, at drift / dt, which at a few microseconds
+        // throws energy into the mechanism (a let-go at a dead centre did).
         let until = if self.throw.is_some() {
             0.0
         } else {
             m.sim.duration
         };
         let remaining = until - self.t;
-        if remaining - dt < shortest {
+        if remaining <= dt {
+            // Stepped past the end by a caller of its own: on at the shortest step.
             remaining.max(shortest)
+        } else if remaining < 2.0 * dt {
+            0.5 * remaining
         } else {
             dt
         }
