@@ -88,6 +88,7 @@ impl GridArgs {
             axes: self.axes()?,
             trials: self.trials,
             seed: self.seed,
+            releases: Vec::new(),
             progress,
         }))
     }
@@ -207,6 +208,12 @@ enum Command {
         /// the let-go does not set (crank.start_deg: where in the beat it is let go).
         #[arg(long, value_name = "DIR")]
         mocap: Option<PathBuf>,
+        /// A release ensemble of measured releases: every scene flies from the let-go state
+        /// of every trial in DIR (a folder of motion-capture CSVs, or one file; repeat for
+        /// more), whatever robot flew it; with --vary, from each let-go at each point
+        /// (crank.start_deg: the beat's phase at the let-go). DIR/ensemble.csv, as with --vary.
+        #[arg(long, value_name = "DIR", conflicts_with = "mocap")]
+        releases: Vec<PathBuf>,
         /// How the trials' reference attitude quat_avg is removed (see `brb validate`).
         #[arg(long, value_enum, default_value_t = Correction::Left)]
         correction: Correction,
@@ -560,6 +567,7 @@ fn execute(command: Command) -> Result<(), Error> {
             scenes,
             grid,
             mocap,
+            releases,
             correction,
             scene_release,
             hold_pitch,
@@ -575,11 +583,18 @@ fn execute(command: Command) -> Result<(), Error> {
                 duration: runs.duration,
                 jobs: runs.jobs,
                 view: view.into(),
-                ensemble: grid.ensemble(!json)?,
+                // --releases alone is an ensemble too, drawn with the same progress bar.
+                ensemble: grid.ensemble(!json)?.or_else(|| {
+                    (!releases.is_empty()).then(|| commands::ensemble::EnsembleOptions {
+                        progress: !json,
+                        ..Default::default()
+                    })
+                }),
                 trials: mocap,
                 correction,
                 scene_release,
                 hold_pitch,
+                releases,
             };
             let (c, _) = commands::compare::run(&opts)?;
             report(json, &c, &commands::compare::table(&c), &out, &c.files)?;

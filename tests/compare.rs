@@ -391,6 +391,139 @@ fn compare_sets_each_trial_beside_its_scene() {
     assert!(common::nothing_written(&bad));
 }
 
+/// `brb compare --releases DIR`: every scene flown from every trial's let-go, whatever robot
+/// flew the trial. The run of a scene from its own configuration's trial is the flight
+/// `--mocap` gives it, number for number; the CSV names each run's trial and holds the let-go
+/// state `brb mocap` reads; with `--vary` the releases go by each point. A `--set` or a
+/// `--vary` of a key the let-go sets, `--mocap` beside it, or a folder without trials is
+/// refused before anything runs.
+#[test]
+fn measured_releases_fly_every_scene_from_every_let_go() {
+    let out = tmp("releases");
+    let trials = ["assets/mocap/fixed.csv", "assets/mocap/undulating.csv"];
+    let o = compare(
+        &out,
+        &[
+            "--releases",
+            trials[0],
+            "--releases",
+            trials[1],
+            "--json",
+            "--no-record",
+        ],
+    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let e = &json["ensemble"];
+    assert_eq!(e["points"], 2);
+    assert_eq!(common::strings(&e["releases"]), ["fixed", "undulating"]);
+    let mut reader = csv::Reader::from_path(out.join("ensemble.csv")).unwrap();
+    let header = reader.headers().unwrap().clone();
+    let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), 3 * 2);
+    let column = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let cell = |scene: &str, release: &str, key: &str| -> f64 {
+        let row = rows
+            .iter()
+            .find(|r| &r[0] == scene && &r[column("release")] == release)
+            .unwrap();
+        assert_eq!(&row[column("status")], "ok", "{row:?}");
+        row[column(key)].parse().unwrap()
+    };
+    // The let-go state is the trial's, as the reader gives it.
+    for (file, name) in trials.iter().zip(["fixed", "undulating"]) {
+        let trial = brb::analysis::mocap::Trial::read(
+            Path::new(file),
+            brb::analysis::mocap::Correction::Left,
+        )
+        .unwrap();
+        let l = brb::analysis::mocap::let_go(&trial.trajectory()).unwrap();
+        let got = cell("flight-none", name, "flight.release_pitch_rate_deg_s");
+        assert!((got - l.pitch_rate_deg_s).abs() < 1e-9, "{name}: {got}");
+        let got = cell("flight-none", name, "flight.release_speed_m_s");
+        assert!((got - l.forward_speed_mps).abs() < 1e-12, "{name}: {got}");
+    }
+    // Each abdomen scene from its own trial's let-go flies as `--mocap` flies it.
+    let mocap = tmp("releases-mocap");
+    let o = compare(
+        &mocap,
+        &["--mocap", "assets/mocap", "--json", "--no-record"],
+    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let by_trial: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for (k, scene, release) in [
+        (1, "flight-fixed", "fixed"),
+        (2, "flight-undulating", "undulating"),
+    ] {
+        for metric in ["forward_distance_m", "pitch_mean_deg", "turns_used"] {
+            let want = common::row(&by_trial, metric)["values"][2 * k]
+                .as_f64()
+                .unwrap();
+            let got = cell(scene, release, metric);
+            assert!(
+                (got - want).abs() <= 1e-9 * want.abs().max(1.0),
+                "{scene} {metric}: {got} vs {want}"
+            );
+        }
+    }
+    // With a grid: each release at each point.
+    let o = compare(
+        &tmp("releases-grid"),
+        &[
+            "--releases",
+            trials[1],
+            "--vary",
+            "crank.start_deg=0:90:2",
+            "--json",
+            "--no-record",
+        ],
+    );
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(json["ensemble"]["points"], 2);
+
+    let bad = tmp("releases-bad");
+    for (extra, culprit) in [
+        (
+            &[
+                "--releases",
+                "assets/mocap",
+                "--set",
+                "flight.release_speed_m_s=2",
+            ][..],
+            "--set flight.release_speed_m_s",
+        ),
+        (
+            &[
+                "--releases",
+                "assets/mocap",
+                "--vary",
+                "flight.release_pitch_deg=-10:0:2",
+            ][..],
+            "--vary flight.release_pitch_deg",
+        ),
+        (
+            &["--releases", "assets/mocap", "--mocap", "assets/mocap"][..],
+            "--mocap",
+        ),
+        (&["--releases", "tests"][..], "no trial files"),
+    ] {
+        let o = compare(&bad, extra);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{extra:?}: {}",
+            common::stderr(&o)
+        );
+        assert!(
+            common::stderr(&o).contains(culprit),
+            "{extra:?}: {}",
+            common::stderr(&o)
+        );
+    }
+    assert!(common::nothing_written(&bad));
+}
+
 /// The terminal table prints a count as an integer.
 #[test]
 fn the_table_prints_counts_as_integers() {

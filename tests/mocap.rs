@@ -324,6 +324,91 @@ fn real_trials_fly_as_the_paper_reports() {
     assert!((15.0..30.0).contains(&peak), "peak {peak} deg");
 }
 
+/// The session's fourteen other recordings (`assets/mocap/session/`, configurations not
+/// labelled in the source; docs/validation.md, "The session's other flights"): each reads,
+/// releases, and ends on the floor or where tracking was lost as the table there says; every
+/// one holds a nose-up attitude, as the two labelled abdomen trials do, sinks slower than
+/// 0.7 m/s and beats at 6.9-8.1 Hz early in its flight. Those are the bounds docs/validation.md
+/// sets the flight scenes against.
+#[test]
+fn the_sessions_other_flights_fly_nose_up_and_sink_slowly() {
+    let dir = Path::new(TRIALS).join("session");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.file_name().unwrap() != "quat_avg.csv")
+        .collect();
+    files.sort();
+    assert_eq!(files.len(), 14);
+    let landed = ["18-26-05", "18-39-57", "18-52-29"];
+    for f in &files {
+        let t = Trial::read(f, Correction::Left).unwrap_or_else(|e| panic!("{e}"));
+        let (name, m) = (f.display(), t.metrics());
+        println!("{name}: {m:?}");
+        let floor = landed.iter().any(|l| name.to_string().contains(l));
+        let how = if floor {
+            TrialEnd::Floor
+        } else {
+            TrialEnd::TrackingLost
+        };
+        assert_eq!(t.info.end, how, "{name}");
+        assert!(m.airborne_s > 1.5, "{name}: {m:?}");
+        assert!(m.pitch_mean_deg < -12.0, "{name}: {m:?}");
+        assert!(
+            m.sink_rate_mps > 0.1 && m.sink_rate_mps < 0.7,
+            "{name}: {m:?}"
+        );
+        assert!(
+            (6.9..8.15).contains(&m.flap_frequency_early_hz),
+            "{name}: {m:?}"
+        );
+    }
+}
+
+/// One recording of the session (18:19:34) has its rigid body fitted upside down for the
+/// whole flight (roll near 180 deg). A fit turned half a turn about the body's x axis leaves
+/// that axis, so the pitch and every metric, as they were: the undulating trial so turned
+/// reads the same metrics.
+#[test]
+fn a_fit_upside_down_about_the_body_axis_reads_the_same_flight() {
+    let text = std::fs::read_to_string(Path::new(TRIALS).join("undulating.csv")).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    let col = |name: &str| header.split(',').position(|c| c == name).unwrap();
+    let q = [col("qx"), col("qy"), col("qz"), col("qw")];
+    let mut turned = format!("{header}\n");
+    for line in lines {
+        let mut f: Vec<String> = line.split(',').map(str::to_string).collect();
+        let v = q.map(|i| f[i].parse::<f64>().unwrap());
+        let r =
+            Rotation::from_xyzw(v[0], v[1], v[2], v[3]) * Rotation::from_axis_angle(Vector::X, PI);
+        for (i, c) in q.iter().zip([r.x, r.y, r.z, r.w]) {
+            f[*i] = c.to_string();
+        }
+        turned.push_str(&f.join(","));
+        turned.push('\n');
+    }
+    let dir = common::temp_dir("mocap-upside-down");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(
+        Path::new(TRIALS).join("quat_avg.csv"),
+        dir.join("quat_avg.csv"),
+    )
+    .unwrap();
+    std::fs::write(dir.join("turned.csv"), turned).unwrap();
+    let turned = Trial::read(&dir.join("turned.csv"), Correction::Left).unwrap();
+    let upright = trial("undulating.csv", Correction::Left);
+    assert_eq!(turned.info.glitch_frames, upright.info.glitch_frames);
+    for ((name, a), (_, b)) in turned
+        .metrics()
+        .fields()
+        .iter()
+        .zip(upright.metrics().fields())
+    {
+        assert!((a - b).abs() < 1e-9, "{name}: {a} upside down, {b} upright");
+    }
+}
+
 /// The correction changes attitude only, and pitch by about the reference's 2 deg.
 #[test]
 fn corrections_move_pitch_only() {

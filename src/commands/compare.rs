@@ -1,11 +1,11 @@
 //! `brb compare`: several scenes run in parallel, one table of their metrics (rows: metrics,
 //! columns: scenes), CSV and JSON of it, and their flights overlaid in plots.
 
-use super::ensemble::{self, Ensemble, EnsembleOptions, Plan};
+use super::ensemble::{self, Ensemble, EnsembleOptions, MeasuredRelease, Plan};
 use super::error::Error;
 use super::runner::{self as cli, RunOutput};
 use super::validate::{self, Release};
-use crate::analysis::mocap::{Correction, Trial};
+use crate::analysis::mocap::{self, Correction, Trial};
 use crate::analysis::{FlightMetrics, Metrics, Trajectory};
 use crate::model::{Model, PitchHold};
 use crate::output::plot::{self, Flight};
@@ -39,6 +39,10 @@ pub struct CompareOptions {
     pub scene_release: bool,
     /// With `trials`: hold each flight to its trial's pitch (`brb validate --hold-pitch`).
     pub hold_pitch: bool,
+    /// Folders (or files) of motion-capture trials whose let-go states make the ensemble's
+    /// releases (`--releases`): every scene flies from each, at each point of `ensemble`'s
+    /// grid if it has one. The trials' configurations do not matter: only how they were let go.
+    pub releases: Vec<PathBuf>,
 }
 
 /// A scene's trial: where it was read from, how the scene was released against it, and its
@@ -90,6 +94,7 @@ pub fn run(opts: &CompareOptions) -> Result<(Comparison, Vec<RunOutput>), Error>
         ));
     }
     validate::check_hold(opts.hold_pitch, opts.scene_release)?;
+    let ensemble = ensemble_options(opts)?;
     // Every scene is checked before any runs, so bad input writes nothing.
     let mut models = opts
         .scenes
@@ -114,7 +119,7 @@ pub fn run(opts: &CompareOptions) -> Result<(Comparison, Vec<RunOutput>), Error>
                 m.flight.pitch_hold = trial.hold.clone();
                 *own = sets.clone();
             }
-            if let Some(e) = &opts.ensemble {
+            if let Some(e) = &ensemble {
                 check_axes_keep_the_release(e, &opts.sets, &scene_sets)?;
             }
             trials.into_iter().map(|(t, _)| t).collect()
@@ -122,8 +127,7 @@ pub fn run(opts: &CompareOptions) -> Result<(Comparison, Vec<RunOutput>), Error>
         None => Vec::new(),
     };
     cli::check_names_differ(&opts.scenes, &models)?;
-    let plan = opts
-        .ensemble
+    let plan = ensemble
         .as_ref()
         .map(|e| Plan::new(e, &opts.scenes, &scene_sets, opts.duration))
         .transpose()?;
@@ -254,6 +258,54 @@ fn table_of(results: &[RunOutput], trials: Vec<TrialColumn>) -> Comparison {
         ensemble: None,
         trials,
     }
+}
+
+/// The ensemble asked for: `--vary`'s grid, and with `--releases` the let-go state of every
+/// trial there, each read before anything runs. Neither `--set` nor `--vary` may give a key
+/// the let-go sets.
+fn ensemble_options(opts: &CompareOptions) -> Result<Option<EnsembleOptions>, Error> {
+    if opts.releases.is_empty() {
+        return Ok(opts.ensemble.clone());
+    }
+    if opts.trials.is_some() {
+        return Err(Error::Usage(
+            "--releases flies every scene from every trial's let-go; --mocap flies each from its own: give one".into(),
+        ));
+    }
+    let mut e = opts.ensemble.clone().unwrap_or_default();
+    for file in mocap::trial_files(&opts.releases)? {
+        let whole = Trial::read(&file, opts.correction)?.trajectory();
+        let let_go = mocap::let_go(&whole).ok_or_else(|| {
+            Error::Usage(format!(
+                "{}: the flight is too short to read the let-go state from",
+                file.display()
+            ))
+        })?;
+        let name = file
+            .file_stem()
+            .unwrap_or_default()
+            .to_string_lossy()
+            .into();
+        e.releases.push(MeasuredRelease { name, let_go });
+    }
+    let keys = validate::release_sets(&e.releases[0].let_go);
+    let keys: Vec<&str> = keys.iter().filter_map(|k| k.split('=').next()).collect();
+    let given = opts
+        .sets
+        .iter()
+        .filter_map(|s| s.split('=').next().map(str::trim));
+    let varied = e.axes.iter().map(|a| a.key.as_str());
+    for (flag, key) in given
+        .map(|k| ("--set", k))
+        .chain(varied.map(|k| ("--vary", k)))
+    {
+        if keys.contains(&key) {
+            return Err(Error::Usage(format!(
+                "{flag} {key}: with --releases each flight is released as a trial let go; vary another key (crank.start_deg, the beat's phase at the let-go)"
+            )));
+        }
+    }
+    Ok(Some(e))
 }
 
 /// With `--mocap` and `--vary`: no axis may vary what a trial's let-go sets, the keys its

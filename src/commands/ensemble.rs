@@ -12,6 +12,8 @@
 use super::error::Error;
 use super::runner as cli;
 use super::sweep::{self, Axis};
+use super::validate::release_sets;
+use crate::analysis::flight::LetGo;
 use crate::analysis::Metrics;
 use crate::model::Model;
 use crate::output::table::{self, Row};
@@ -23,14 +25,33 @@ use std::path::{Path, PathBuf};
 /// time again, in flight) and its step count.
 const LEFT_OUT: [&str; 2] = ["sim_time_s", "steps"];
 
-/// `--vary` axes (and `--trials`, `--seed`) of the ensemble.
+/// `--vary` axes (and `--trials`, `--seed`) of the ensemble, and the measured releases of
+/// `--releases`.
 #[derive(Debug, Clone, Default)]
 pub struct EnsembleOptions {
     pub axes: Vec<Axis>,
     pub trials: Option<usize>,
     pub seed: Option<u64>,
+    /// Every scene flies from each of these let-go states, at each point of the grid if there
+    /// is one.
+    pub releases: Vec<MeasuredRelease>,
     /// Show a progress bar (drawn only on a terminal).
     pub progress: bool,
+}
+
+/// A motion-capture trial's let-go state, as a release to fly a scene from.
+#[derive(Debug, Clone)]
+pub struct MeasuredRelease {
+    /// The trial's file stem.
+    pub name: String,
+    pub let_go: LetGo,
+}
+
+/// One release of the ensemble: a measured let-go (by index), and the grid's values.
+#[derive(Debug, Clone)]
+struct Point {
+    release: Option<usize>,
+    values: Vec<f64>,
 }
 
 /// One metric's spread over the ensemble, per scene.
@@ -62,6 +83,9 @@ pub struct Ensemble {
     pub scenes: Vec<String>,
     /// `KEY=START:STOP[:N]` of each axis.
     pub axes: Vec<String>,
+    /// The trials whose let-go states the scenes were released from (`--releases`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub releases: Vec<String>,
     pub trials: Option<usize>,
     pub seed: Option<u64>,
     pub points: usize,
@@ -74,7 +98,7 @@ pub struct Ensemble {
 /// The runs, one per scene and point, all checked before anything runs.
 pub struct Plan {
     opts: EnsembleOptions,
-    points: Vec<Vec<f64>>,
+    points: Vec<Point>,
     scenes: Vec<PathBuf>,
     /// Each scene's changes, before the point's.
     sets: Vec<Vec<String>>,
@@ -91,7 +115,28 @@ impl Plan {
         sets: &[Vec<String>],
         duration: Option<f64>,
     ) -> Result<Plan, Error> {
-        let points = sweep::points(&opts.axes, opts.trials, opts.seed)?;
+        let grid = if opts.axes.is_empty() && opts.trials.is_none() && !opts.releases.is_empty() {
+            vec![Vec::new()]
+        } else {
+            sweep::points(&opts.axes, opts.trials, opts.seed)?
+        };
+        let releases: Vec<Option<usize>> = match opts.releases.len() {
+            0 => vec![None],
+            n => (0..n).map(Some).collect(),
+        };
+        if releases.len().saturating_mul(grid.len()) > sweep::MAX_RUNS {
+            return Err(Error::Usage(format!(
+                "{} releases at each of {} points are more than the {} runs a sweep plans",
+                releases.len(),
+                grid.len(),
+                sweep::MAX_RUNS
+            )));
+        }
+        let points = releases
+            .iter()
+            .flat_map(|r| grid.iter().map(|v| (*r, v.clone())))
+            .map(|(release, values)| Point { release, values })
+            .collect();
         for own in sets {
             sweep::check_overrides(&opts.axes, own, duration, "--vary")?;
         }
@@ -110,15 +155,26 @@ impl Plan {
         Ok(plan)
     }
 
+    /// Point `i`'s scene changes: the measured release's, then the grid's.
+    fn assignments(&self, i: usize) -> Vec<String> {
+        let p = &self.points[i];
+        let mut sets = p
+            .release
+            .map_or_else(Vec::new, |r| release_sets(&self.opts.releases[r].let_go));
+        sets.extend(sweep::assignments(&self.opts.axes, &p.values));
+        sets
+    }
+
     /// Scene `s` at point `i`.
     fn model(&self, s: usize, i: usize) -> Result<Model, Error> {
-        let values = &self.points[i];
         let mut all = self.sets[s].clone();
-        all.extend(sweep::assignments(&self.opts.axes, values));
+        all.extend(self.assignments(i));
         cli::load_model(&self.scenes[s], &all, self.duration).map_err(|e| {
+            let release = self.points[i].release.map(|r| &self.opts.releases[r].name);
+            let from = release.map_or_else(String::new, |r| format!("the let-go of {r}: "));
             Error::Usage(format!(
-                "ensemble run {i} ({}): {e}",
-                sweep::assignments(&self.opts.axes, values).join(", ")
+                "ensemble run {i} ({from}{}): {e}",
+                self.assignments(i).join(", ")
             ))
         })
     }
@@ -173,13 +229,30 @@ impl Plan {
     ) -> Result<(), Error> {
         let n = self.points.len();
         let mut header = vec!["scene".to_string(), "run".to_string()];
+        let measured = !self.opts.releases.is_empty();
+        if measured {
+            header.push("release".into());
+            let keys = release_sets(&self.opts.releases[0].let_go);
+            header.extend(
+                keys.iter()
+                    .map(|k| k.split('=').next().unwrap_or(k).to_string()),
+            );
+        }
         header.extend(self.opts.axes.iter().map(|a| a.key.clone()));
         header.extend(["status".to_string(), "error".to_string()]);
         header.extend(per_point[0].iter().map(|r| r.metric.clone()));
         let rows = scenes.iter().enumerate().flat_map(|(s, scene)| {
-            self.points.iter().enumerate().map(move |(i, values)| {
+            self.points.iter().enumerate().map(move |(i, p)| {
                 let mut row = vec![scene.clone(), i.to_string()];
-                row.extend(values.iter().map(|v| v.to_string()));
+                if let Some(r) = p.release.map(|r| &self.opts.releases[r]) {
+                    row.push(r.name.clone());
+                    let sets = release_sets(&r.let_go);
+                    row.extend(
+                        sets.iter()
+                            .map(|s| s.split('=').nth(1).unwrap_or("").to_string()),
+                    );
+                }
+                row.extend(p.values.iter().map(|v| v.to_string()));
                 match &outcomes[s * n + i] {
                     Ok(_) => row.extend(["ok".to_string(), String::new()]),
                     Err(e) => row.extend(["failed".to_string(), e.clone()]),
@@ -251,6 +324,7 @@ fn reduce(
                 None => format!("{}={}:{}", a.key, a.start, a.stop),
             })
             .collect(),
+        releases: opts.releases.iter().map(|r| r.name.clone()).collect(),
         trials: opts.trials,
         seed: opts.seed,
         points: n,
@@ -296,10 +370,15 @@ pub fn sign_test(wins: usize, losses: usize) -> f64 {
 /// The ensemble's tables for the terminal.
 pub fn table(e: &Ensemble) -> String {
     let scenes = &e.scenes;
+    let mut from = Vec::new();
+    if !e.releases.is_empty() {
+        from.push(format!("the let-go states of {} trials", e.releases.len()));
+    }
+    from.extend(e.axes.iter().cloned());
     let mut s = format!(
         "release ensemble: {} releases ({}), each scene flown from each\n",
         e.points,
-        e.axes.join(", ")
+        from.join(" x ")
     );
     for (name, failed) in scenes.iter().zip(&e.failed) {
         if *failed > 0 {
