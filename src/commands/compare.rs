@@ -261,8 +261,8 @@ fn table_of(results: &[RunOutput], trials: Vec<TrialColumn>) -> Comparison {
 }
 
 /// The ensemble asked for: `--vary`'s grid, and with `--releases` the let-go state of every
-/// trial there, each read before anything runs. Neither `--set` nor `--vary` may give a key
-/// the let-go sets.
+/// trial there, each read before anything runs; neither `--set` nor `--vary` may then give a
+/// key the let-go sets.
 fn ensemble_options(opts: &CompareOptions) -> Result<Option<EnsembleOptions>, Error> {
     if opts.releases.is_empty() {
         return Ok(opts.ensemble.clone());
@@ -273,6 +273,12 @@ fn ensemble_options(opts: &CompareOptions) -> Result<Option<EnsembleOptions>, Er
         ));
     }
     let mut e = opts.ensemble.clone().unwrap_or_default();
+    let given = validate::set_keys(&opts.sets).map(|k| ("--set", k));
+    let varied = e.axes.iter().map(|a| ("--vary", a.key.as_str()));
+    validate::refuse_release_keys(
+        given.chain(varied),
+        "with --releases each flight is released as a trial let go; vary another key (crank.start_deg, the beat's phase at the let-go)",
+    )?;
     for file in mocap::trial_files(&opts.releases)? {
         let whole = Trial::read(&file, opts.correction)?.trajectory();
         let let_go = mocap::let_go(&whole).ok_or_else(|| {
@@ -287,23 +293,6 @@ fn ensemble_options(opts: &CompareOptions) -> Result<Option<EnsembleOptions>, Er
             .to_string_lossy()
             .into();
         e.releases.push(MeasuredRelease { name, let_go });
-    }
-    let keys = validate::release_sets(&e.releases[0].let_go);
-    let keys: Vec<&str> = keys.iter().filter_map(|k| k.split('=').next()).collect();
-    let given = opts
-        .sets
-        .iter()
-        .filter_map(|s| s.split('=').next().map(str::trim));
-    let varied = e.axes.iter().map(|a| a.key.as_str());
-    for (flag, key) in given
-        .map(|k| ("--set", k))
-        .chain(varied.map(|k| ("--vary", k)))
-    {
-        if keys.contains(&key) {
-            return Err(Error::Usage(format!(
-                "{flag} {key}: with --releases each flight is released as a trial let go; vary another key (crank.start_deg, the beat's phase at the let-go)"
-            )));
-        }
     }
     Ok(Some(e))
 }

@@ -12,7 +12,7 @@
 use super::error::Error;
 use super::runner as cli;
 use super::sweep::{self, Axis};
-use super::validate::release_sets;
+use super::validate::{release_sets, release_values, RELEASE_KEYS};
 use crate::analysis::flight::LetGo;
 use crate::analysis::Metrics;
 use crate::model::Model;
@@ -229,14 +229,9 @@ impl Plan {
     ) -> Result<(), Error> {
         let n = self.points.len();
         let mut header = vec!["scene".to_string(), "run".to_string()];
-        let measured = !self.opts.releases.is_empty();
-        if measured {
+        if !self.opts.releases.is_empty() {
             header.push("release".into());
-            let keys = release_sets(&self.opts.releases[0].let_go);
-            header.extend(
-                keys.iter()
-                    .map(|k| k.split('=').next().unwrap_or(k).to_string()),
-            );
+            header.extend(RELEASE_KEYS.map(String::from));
         }
         header.extend(self.opts.axes.iter().map(|a| a.key.clone()));
         header.extend(["status".to_string(), "error".to_string()]);
@@ -246,11 +241,7 @@ impl Plan {
                 let mut row = vec![scene.clone(), i.to_string()];
                 if let Some(r) = p.release.map(|r| &self.opts.releases[r]) {
                     row.push(r.name.clone());
-                    let sets = release_sets(&r.let_go);
-                    row.extend(
-                        sets.iter()
-                            .map(|s| s.split('=').nth(1).unwrap_or("").to_string()),
-                    );
+                    row.extend(release_values(&r.let_go).map(|v| v.to_string()));
                 }
                 row.extend(p.values.iter().map(|v| v.to_string()));
                 match &outcomes[s * n + i] {

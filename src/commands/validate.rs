@@ -242,15 +242,47 @@ pub enum Release {
     Scene,
 }
 
+/// The scene keys that release a flight in a let-go state, in [`release_values`]' order.
+pub const RELEASE_KEYS: [&str; 5] = [
+    "flight.release_height_m",
+    "flight.release_speed_m_s",
+    "flight.release_climb_m_s",
+    "flight.release_pitch_deg",
+    "flight.release_pitch_rate_deg_s",
+];
+
+/// The let-go state `l` as the values of [`RELEASE_KEYS`].
+pub fn release_values(l: &LetGo) -> [f64; 5] {
+    [
+        l.height_m,
+        l.forward_speed_mps,
+        l.climb_mps,
+        l.pitch_deg,
+        l.pitch_rate_deg_s,
+    ]
+}
+
 /// The scene keys that release a flight in the state `l`.
 pub fn release_sets(l: &LetGo) -> Vec<String> {
-    vec![
-        format!("flight.release_height_m={}", l.height_m),
-        format!("flight.release_speed_m_s={}", l.forward_speed_mps),
-        format!("flight.release_climb_m_s={}", l.climb_mps),
-        format!("flight.release_pitch_deg={}", l.pitch_deg),
-        format!("flight.release_pitch_rate_deg_s={}", l.pitch_rate_deg_s),
-    ]
+    let values = RELEASE_KEYS.iter().zip(release_values(l));
+    values.map(|(k, v)| format!("{k}={v}")).collect()
+}
+
+/// The keys of `key=value` overrides.
+pub fn set_keys(sets: &[String]) -> impl Iterator<Item = &str> {
+    sets.iter().map(|s| s.split('=').next().unwrap_or(s).trim())
+}
+
+/// Refuses a key that a let-go sets among `given` (the flag that gave it, the key): `why`
+/// says how the flight is released instead.
+pub fn refuse_release_keys<'a>(
+    given: impl IntoIterator<Item = (&'a str, &'a str)>,
+    why: &str,
+) -> Result<(), Error> {
+    match given.into_iter().find(|(_, k)| RELEASE_KEYS.contains(k)) {
+        Some((flag, key)) => Err(Error::Usage(format!("{flag} {key}: {why}"))),
+        None => Ok(()),
+    }
 }
 
 /// The trial's air loads are measured over windows of this many seconds, from the hand's
@@ -480,17 +512,12 @@ pub fn release(
             file.display()
         ))
     })?;
-    let from_trial = release_sets(&let_go);
-    for set in sets {
-        let key = set.split('=').next().unwrap_or(set).trim();
-        if from_trial.iter().any(|t| t.starts_with(&format!("{key}="))) {
-            return Err(Error::Usage(format!(
-                "--set {key}: the flight is released as the trial let go; give --scene-release to release it from the scene"
-            )));
-        }
-    }
+    refuse_release_keys(
+        set_keys(sets).map(|k| ("--set", k)),
+        "the flight is released as the trial let go; give --scene-release to release it from the scene",
+    )?;
     let mut sets = sets.to_vec();
-    sets.extend(from_trial);
+    sets.extend(release_sets(&let_go));
     Ok((Release::Trial { let_go }, sets))
 }
 
