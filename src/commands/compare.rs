@@ -281,12 +281,7 @@ fn ensemble_options(opts: &CompareOptions) -> Result<Option<EnsembleOptions>, Er
     )?;
     for file in mocap::trial_files(&opts.releases)? {
         let whole = Trial::read(&file, opts.correction)?.trajectory();
-        let let_go = mocap::let_go(&whole).ok_or_else(|| {
-            Error::Usage(format!(
-                "{}: the flight is too short to read the let-go state from",
-                file.display()
-            ))
-        })?;
+        let let_go = validate::let_go_of(&file, &whole, "")?;
         let name = file
             .file_stem()
             .unwrap_or_default()

@@ -506,12 +506,7 @@ pub fn release(
     if scene_release {
         return Ok((Release::Scene, sets.to_vec()));
     }
-    let let_go = mocap::let_go(whole).ok_or_else(|| {
-        Error::Usage(format!(
-            "{}: the flight is too short to read the let-go state from; use --scene-release",
-            file.display()
-        ))
-    })?;
+    let let_go = let_go_of(file, whole, "; use --scene-release")?;
     refuse_release_keys(
         set_keys(sets).map(|k| ("--set", k)),
         "the flight is released as the trial let go; give --scene-release to release it from the scene",
@@ -519,6 +514,17 @@ pub fn release(
     let mut sets = sets.to_vec();
     sets.extend(release_sets(&let_go));
     Ok((Release::Trial { let_go }, sets))
+}
+
+/// The let-go state of the trial read from `file` (its flight `whole`); an error, ending in
+/// `hint`, if the flight is too short to read it from.
+pub fn let_go_of(file: &Path, whole: &Trajectory, hint: &str) -> Result<LetGo, Error> {
+    mocap::let_go(whole).ok_or_else(|| {
+        Error::Usage(format!(
+            "{}: the flight is too short to read the let-go state from{hint}",
+            file.display()
+        ))
+    })
 }
 
 /// The trial's air loads window by window ([`Trajectory::loads`], with the scene's robot's
