@@ -1,5 +1,6 @@
-//! The README's commands stay true: every example it gives a user to paste is one `brb`
-//! accepts, naming files that exist, and its test command is the one CI runs.
+//! The README's commands stay true: every example it (or a page of docs/) gives a user to
+//! paste in a code block is one `brb` accepts, naming files that exist, and its test command
+//! is the one CI runs.
 //!
 //! Each example is handed to bash (for its globs and quotes) with `--help` after it: clap
 //! reads the arguments in order, so an unknown flag or a value of the wrong type is refused
@@ -99,19 +100,27 @@ fn bash(script: &str, bin: &Path) -> std::process::Output {
 }
 
 #[test]
-fn every_example_in_the_readme_parses_and_names_files_that_exist() {
+fn every_example_in_the_readme_and_the_docs_parses_and_names_files_that_exist() {
     let readme = std::fs::read_to_string("README.md").unwrap();
-    let examples = examples(&readme);
+    let in_readme = examples(&readme);
     // The quick tour has a few examples for each command; a change to the reader that lost
     // them would pass with nothing checked.
-    assert!(examples.len() >= 10, "{examples:#?}");
+    assert!(in_readme.len() >= 10, "{in_readme:#?}");
     assert!(
-        examples.contains(&"brb compare scenes/flight-*.toml --mocap assets/mocap".to_string()),
-        "the main job is an example: {examples:#?}"
+        in_readme.contains(&"brb compare scenes/flight-*.toml --mocap assets/mocap".to_string()),
+        "the main job is an example: {in_readme:#?}"
     );
+    // The docs' blocks too: what they give to paste is held to the same.
+    let mut pasted = in_readme.clone();
+    for entry in std::fs::read_dir("docs").unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "md") {
+            pasted.extend(examples(&std::fs::read_to_string(&path).unwrap()));
+        }
+    }
     let bin = bin_dir();
     let mut wrong = Vec::new();
-    for command in &examples {
+    for command in &pasted {
         let parsed = bash(&format!("{command} --help"), &bin);
         if !parsed.status.success() {
             let why = String::from_utf8_lossy(&parsed.stderr);
