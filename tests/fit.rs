@@ -2,7 +2,9 @@
 //! back to them, a seed gives the same evaluations whatever the job count, held-out and
 //! left-out trials are scored, and bad input exits 2 with nothing written. The flights are
 //! short (a fraction of a second) so that a fit of a few dozen flights stays cheap: what is
-//! tested is the identification, not the robot's flight.
+//! tested is the identification, not the robot's flight. One test is the exception: the flight
+//! scenes' fitted layer is fitted again, whole, to check that it is still what its command
+//! returns.
 
 mod common;
 
@@ -421,4 +423,67 @@ fn a_bad_average_exits_2_and_writes_nothing() {
         args.extend(extra);
         refused(args, culprit, &out);
     }
+}
+
+/// The flight scenes' fitted layer is what its own recorded command returns today, value for
+/// value: a change to the physics that moves the fit leaves the layer stale, and the README's
+/// "is reproduced by" false, until the layer is fitted again. (The named alternatives'
+/// layers say in their comments when they were fitted and that they were kept.)
+#[test]
+fn the_flight_scenes_layer_is_what_its_recorded_fit_returns() {
+    const LAYER: &str = "scenes/fits/regime-flight.toml";
+    let text = std::fs::read_to_string(LAYER).unwrap();
+    let command = text
+        .lines()
+        .next()
+        .and_then(|l| l.strip_prefix("# Fitted by brb fit: brb "))
+        .expect("the layer's first line records its command");
+    let out = common::temp_dir("layer");
+    let mut args: Vec<String> = command.split_whitespace().map(String::from).collect();
+    let at = args.iter().position(|a| a == "--out").expect("an --out");
+    args[at + 1] = out.display().to_string();
+    let o = brb(&args);
+    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    let fitted = std::fs::read_to_string(out.join("fit.toml")).unwrap();
+    let values = |t: &str| -> Vec<(String, f64)> {
+        let v: toml::Table = t.parse().unwrap();
+        v.iter()
+            .flat_map(|(table, keys)| {
+                keys.as_table()
+                    .unwrap()
+                    .iter()
+                    .map(move |(k, x)| {
+                        let x = x.as_float().or(x.as_integer().map(|i| i as f64));
+                        (format!("{table}.{k}"), x.expect("a number"))
+                    })
+                    .collect::<Vec<_>>()
+            })
+            .collect()
+    };
+    let (want, got) = (values(&text), values(&fitted));
+    assert_eq!(
+        want.iter().map(|(k, _)| k).collect::<Vec<_>>(),
+        got.iter().map(|(k, _)| k).collect::<Vec<_>>(),
+        "the keys"
+    );
+    for ((key, a), (_, b)) in want.iter().zip(&got) {
+        assert!(
+            (a - b).abs() <= 1e-9 * a.abs().max(1.0),
+            "{key}: the layer holds {a}, the fit returns {b}: fit it again ({LAYER}, README)"
+        );
+    }
+    // The objective it records, as well.
+    let objective = |t: &str| -> f64 {
+        let line = t.lines().nth(1).unwrap();
+        line.strip_prefix("# objective ")
+            .and_then(|r| r.split_whitespace().next())
+            .and_then(|v| v.parse().ok())
+            .unwrap_or_else(|| panic!("no objective in `{line}`"))
+    };
+    let (a, b) = (objective(&text), objective(&fitted));
+    assert!(
+        (a - b).abs() <= 1e-9 * a,
+        "objective: {a} recorded, {b} now"
+    );
+    let _ = std::fs::remove_dir_all(&out);
 }
