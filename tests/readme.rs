@@ -10,7 +10,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// The lines of the README's fenced blocks, a line continued with `\` joined to the next.
+/// The lines of a Markdown page's fenced blocks, a line continued with `\` joined to the next.
 fn fenced_lines(text: &str) -> Vec<String> {
     let mut lines = Vec::new();
     let mut inside = false;
@@ -49,12 +49,12 @@ fn is_synopsis(command: &str) -> bool {
         })
 }
 
-/// The README's examples of `brb` (and of `cargo run --release --`, as `brb`), their comments
+/// A page's examples of `brb` (and of `cargo run --release --`, as `brb`), their comments
 /// cut. A line that reads a shell variable is a job script's (the Slurm pair), which
 /// `.ci/slurm/run` submits as it stands; one with a redirection is left out with it, so that
 /// no check writes a file.
-fn examples(readme: &str) -> Vec<String> {
-    fenced_lines(readme)
+fn examples(page: &str) -> Vec<String> {
+    fenced_lines(page)
         .into_iter()
         .filter_map(|line| {
             let line = match line.strip_prefix("cargo run --release -- ") {
@@ -144,7 +144,11 @@ fn every_example_in_the_readme_and_the_docs_parses_and_names_files_that_exist() 
         }
     }
     let _ = std::fs::remove_dir_all(&bin);
-    assert!(wrong.is_empty(), "README examples:\n{}", wrong.join("\n"));
+    assert!(
+        wrong.is_empty(),
+        "examples in the README and docs/:\n{}",
+        wrong.join("\n")
+    );
 }
 
 #[test]
