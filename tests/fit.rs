@@ -428,7 +428,7 @@ fn a_bad_average_exits_2_and_writes_nothing() {
 /// The flight scenes' fitted layer is what its own recorded command returns today, value for
 /// value: a change to the physics that moves the fit leaves the layer stale, and the README's
 /// "is reproduced by" false, until the layer is fitted again. (The named alternatives'
-/// layers say in their comments when they were fitted and that they were kept.)
+/// layers are kept as they were fitted, so that their tables stand, and say so.)
 #[test]
 fn the_flight_scenes_layer_is_what_its_recorded_fit_returns() {
     const LAYER: &str = "scenes/fits/regime-flight.toml";
