@@ -332,13 +332,7 @@ fn real_trials_fly_as_the_paper_reports() {
 /// sets the flight scenes against.
 #[test]
 fn the_sessions_other_flights_fly_nose_up_and_sink_slowly() {
-    let dir = Path::new(TRIALS).join("session");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.file_name().unwrap() != "quat_avg.csv")
-        .collect();
-    files.sort();
+    let files = brb::analysis::mocap::trial_files(&[Path::new(TRIALS).join("session")]).unwrap();
     assert_eq!(files.len(), 14);
     let landed = ["18-26-05", "18-39-57", "18-52-29"];
     for f in &files {

@@ -342,6 +342,15 @@ pub fn read_reference(path: &Path) -> Result<[f64; 4], MocapError> {
     Ok(q)
 }
 
+/// A trial's name in tables and recordings: its file's stem (`undulating` for
+/// `assets/mocap/undulating.csv`), or the path itself if it has none.
+pub fn trial_name(file: &Path) -> String {
+    file.file_stem().map_or_else(
+        || file.display().to_string(),
+        |s| s.to_string_lossy().into_owned(),
+    )
+}
+
 /// The trials among `inputs`: each file as given, each folder's `*.csv` in name order; a
 /// reference attitude file ([`REFERENCE_FILE`]) is no trial and is left out.
 pub fn trial_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>, MocapError> {

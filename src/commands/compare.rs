@@ -282,11 +282,7 @@ fn ensemble_options(opts: &CompareOptions) -> Result<Option<EnsembleOptions>, Er
     for file in mocap::trial_files(&opts.releases)? {
         let whole = Trial::read(&file, opts.correction)?.trajectory();
         let let_go = validate::let_go_of(&file, &whole, "")?;
-        let name = file
-            .file_stem()
-            .unwrap_or_default()
-            .to_string_lossy()
-            .into();
+        let name = mocap::trial_name(&file);
         e.releases.push(MeasuredRelease { name, let_go });
     }
     Ok(Some(e))
@@ -346,10 +342,7 @@ fn read_trials(
                 flight.t.last().copied().unwrap_or(0.0)
             );
             let column = TrialColumn {
-                name: format!(
-                    "trial {}",
-                    file.file_stem().unwrap_or_default().to_string_lossy()
-                ),
+                name: format!("trial {}", mocap::trial_name(&file)),
                 scene: m.name.clone(),
                 file: file.display().to_string(),
                 release,

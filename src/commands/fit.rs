@@ -20,7 +20,7 @@ use super::sweep::{check_overrides, points, toml_value, Axis};
 use super::validate;
 use crate::analysis::flight::{FlightMetrics, Trajectory};
 use crate::analysis::metrics;
-use crate::analysis::mocap::{Correction, Trial};
+use crate::analysis::mocap::{self, Correction, Trial};
 use crate::model::{AbdomenConfig, PitchHold};
 use crate::output::plot::{self, Chart, Flight, Series};
 use crate::output::write_atomic;
@@ -205,10 +205,7 @@ impl Target {
     fn read(file: &Path, opts: &FitOptions) -> Result<Target, Error> {
         let trial = Trial::read(file, opts.correction)?;
         let whole = trial.trajectory();
-        let name = file.file_stem().map_or_else(
-            || file.display().to_string(),
-            |s| s.to_string_lossy().into_owned(),
-        );
+        let name = mocap::trial_name(file);
         // A trial named after a configuration flies it, unless the user fixed it.
         let mut sets = opts.sets.clone();
         let fixed = opts

@@ -2,6 +2,7 @@
 
 use super::compare::Comparison;
 use super::error::Error;
+use super::validate::release_values;
 use crate::analysis::flight::LetGo;
 use crate::analysis::mocap::{self, Correction, Trial};
 use crate::analysis::{FlightMetrics, Trajectory};
@@ -21,27 +22,31 @@ pub fn trials(inputs: &[PathBuf], correction: Correction) -> Result<Comparison, 
     // The state the hand leaves the BRB in: the releases a scene (`brb validate` by default,
     // or `brb compare --vary`) takes from the trials.
     let let_go: Vec<Option<LetGo>> = flights.iter().map(mocap::let_go).collect();
-    type Get = fn(&LetGo) -> f64;
-    let names: [(&str, Get); 5] = [
-        ("let_go_height_m", |l| l.height_m),
-        ("let_go_forward_speed_mps", |l| l.forward_speed_mps),
-        ("let_go_climb_mps", |l| l.climb_mps),
-        ("let_go_pitch_deg", |l| l.pitch_deg),
-        ("let_go_pitch_rate_deg_s", |l| l.pitch_rate_deg_s),
+    // In the order of validate::release_values, the let-go as the keys a release sets.
+    let names = [
+        "let_go_height_m",
+        "let_go_forward_speed_mps",
+        "let_go_climb_mps",
+        "let_go_pitch_deg",
+        "let_go_pitch_rate_deg_s",
     ];
-    rows.extend(names.iter().map(|(name, get)| {
+    let values: Vec<Option<[f64; 5]>> = let_go
+        .iter()
+        .map(|l| l.as_ref().map(release_values))
+        .collect();
+    rows.extend(names.iter().enumerate().map(|(k, name)| {
         Row::new(
             name,
-            let_go
+            values
                 .iter()
-                .map(|l| l.as_ref().map_or(f64::NAN, get))
+                .map(|v| v.map_or(f64::NAN, |v| v[k]))
                 .collect(),
         )
     }));
     Ok(Comparison {
         scenes: paths
             .iter()
-            .map(|p| p.file_stem().unwrap_or_default().to_string_lossy().into_owned())
+            .map(|p| mocap::trial_name(p))
             .collect(),
         rows,
         ends: trials
